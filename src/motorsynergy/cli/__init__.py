@@ -1,0 +1,64 @@
+"""The ``motorsynergy`` command: one subcommand per pipeline stage.
+
+Each subcommand lives in its own module in this package and exposes::
+
+    def register(subparsers: argparse._SubParsersAction) -> None
+
+which adds its parser and sets ``func=`` to a handler ``handler(args) -> int``.
+Modules are discovered automatically (``pkgutil``), so adding a subcommand means
+adding one file, with no central list to edit. A subcommand stays a thin call to
+a public library function; errors of type :class:`~motorsynergy.errors.MotorsynergyError`
+print one line and exit with status 2.
+"""
+
+from __future__ import annotations
+
+import argparse
+import importlib
+import pkgutil
+import sys
+from collections.abc import Sequence
+
+from motorsynergy import __version__
+from motorsynergy.errors import MotorsynergyError
+
+__all__ = ["build_parser", "main"]
+
+
+def build_parser() -> argparse.ArgumentParser:
+    """Build the top-level parser with every subcommand module of this package."""
+    parser = argparse.ArgumentParser(
+        prog="motorsynergy",
+        description="Train RL agents on MuJoCo bodies and measure how their motor synergies develop.",
+    )
+    parser.add_argument("--version", action="version", version=f"motorsynergy {__version__}")
+    subparsers = parser.add_subparsers(dest="command", metavar="COMMAND")
+    for info in sorted(pkgutil.iter_modules(__path__), key=lambda m: m.name):
+        if info.name.startswith("_"):
+            continue
+        module = importlib.import_module(f"{__name__}.{info.name}")
+        register = getattr(module, "register", None)
+        if register is not None:
+            register(subparsers)
+    return parser
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Entry point of the console script; returns the process exit status."""
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    if getattr(args, "func", None) is None:
+        parser.print_help()
+        return 1
+    try:
+        return int(args.func(args) or 0)
+    except MotorsynergyError as exc:
+        print(f"motorsynergy {args.command}: error: {exc}", file=sys.stderr)
+        return 2
+    except KeyboardInterrupt:
+        print(f"motorsynergy {args.command}: interrupted", file=sys.stderr)
+        return 130
+
+
+if __name__ == "__main__":  # pragma: no cover
+    sys.exit(main())

@@ -1,0 +1,25 @@
+"""One exception type for every user-facing problem.
+
+Why one type: the CLI turns it into a single line and a non-zero exit, and
+library users can catch it without knowing which layer raised it. Messages say
+*what* is wrong, *where* (file, array, argument), what was expected versus
+found, and *how to fix it*.
+"""
+
+from __future__ import annotations
+
+
+class MotorsynergyError(ValueError):
+    """A problem with user input or data on disk, with a message that says how to fix it."""
+
+    def __init__(self, what: str, *, where: str | None = None, fix: str | None = None) -> None:
+        self.what = what
+        self.where = where
+        self.fix = fix
+        parts = []
+        if where:
+            parts.append(f"{where}: ")
+        parts.append(what)
+        if fix:
+            parts.append(f" — fix: {fix}")
+        super().__init__("".join(parts))
