@@ -1,0 +1,279 @@
+"""Deterministic rollouts of one policy: ``N`` episodes stepped together (reference A.1-A.4).
+
+Why batched: the reference ran each rollout alone with one eager policy call per
+step. Here all ``N`` episodes advance in lock-step, so a step costs one jitted
+policy call on an ``(N, obs_dim)`` batch plus ``N`` cheap MuJoCo steps. The batch
+keeps its shape until the last episode ends (an episode that has ended keeps
+feeding its last observation and is not stepped), so the policy is traced once.
+
+Why seeded: the reference reset its envs unseeded, so no collection could be
+repeated. Episode ``i`` is reset with ``reset_seeds[i]`` (recorded in the file);
+the policy is deterministic and MuJoCo is deterministic, so running
+:func:`rollout` again with the recorded seeds gives identical arrays. The same
+seeds are used for every checkpoint of a run, so checkpoints are compared on the
+same start states.
+"""
+
+from __future__ import annotations
+
+import os
+from collections.abc import Callable, Mapping, Sequence
+from dataclasses import dataclass
+from typing import Any, Protocol
+
+import gymnasium
+import numpy as np
+
+from motorsynergy.errors import MotorsynergyError
+from motorsynergy.rollouts.envs import TaskMetadata, make_env, task_metadata
+from motorsynergy.rundata import Rollouts, episode_stats
+
+__all__ = ["CollectConfig", "collect_checkpoint", "collect_policy", "reset_seeds_for", "rollout"]
+
+#: Bumped whenever a change here alters what a collection stores; part of every rollout fingerprint.
+COLLECT_FORMAT = 1
+
+#: info entries that are never stored as per-step scalar terms (the applied action has its own array).
+_NOT_INFO_TERMS = frozenset({"applied_action"})
+
+ActFn = Callable[[np.ndarray], Any]
+"""A batched deterministic policy: ``(B, obs_dim)`` observations -> ``(B, act_dim)`` actions."""
+
+
+class _HasAct(Protocol):
+    def act(self, observations: np.ndarray) -> Any: ...
+
+
+@dataclass(frozen=True)
+class CollectConfig:
+    """How many rollouts of which length, from which reset seeds (reference A.1: 10 × 1000)."""
+
+    n_episodes: int = 10
+    """rollouts per checkpoint (the reference always used 10; the spatiotemporal analysis uses 9 components)."""
+    n_steps: int = 1000
+    """maximum steps per rollout; an episode that terminates or is truncated earlier is shorter."""
+    seed: int = 1_000_000
+    """episode ``i`` is reset with seed ``seed + i`` (kept apart from the small seeds training uses)."""
+
+    def __post_init__(self) -> None:
+        if int(self.n_episodes) < 1:
+            raise MotorsynergyError(
+                f"n_episodes must be >= 1, got {self.n_episodes}", where="CollectConfig.n_episodes",
+                fix="collect at least one episode (the papers used 10)",
+            )
+        if int(self.n_steps) < 1:
+            raise MotorsynergyError(
+                f"n_steps must be >= 1, got {self.n_steps}", where="CollectConfig.n_steps",
+                fix="use the episode length of the task (1000 for the paper envs)",
+            )
+        if not 0 <= int(self.seed) <= 2**32 - 1 - int(self.n_episodes):
+            raise MotorsynergyError(
+                f"seed must lie in [0, 2**32 - 1 - n_episodes], got {self.seed}", where="CollectConfig.seed",
+                fix="pick a non-negative seed below 4e9",
+            )
+
+    def as_dict(self) -> dict[str, int]:
+        return {"n_episodes": int(self.n_episodes), "n_steps": int(self.n_steps), "seed": int(self.seed)}
+
+
+def reset_seeds_for(config: CollectConfig) -> np.ndarray:
+    """The reset seed of each episode: ``seed + i`` for ``i = 0..N-1``, shape ``(N,)``."""
+    return int(config.seed) + np.arange(int(config.n_episodes), dtype=np.int64)
+
+
+def _as_act_fn(policy: ActFn | _HasAct) -> ActFn:
+    act = getattr(policy, "act", None)
+    return act if callable(act) else policy  # type: ignore[return-value]
+
+
+def _is_scalar_term(value: Any) -> bool:
+    return isinstance(value, (bool, int, float, np.bool_, np.integer, np.floating)) or (
+        isinstance(value, np.ndarray) and value.ndim == 0 and value.dtype.kind in "biuf"
+    )
+
+
+def rollout(
+    envs: Sequence[gymnasium.Env] | gymnasium.vector.SyncVectorEnv,
+    policy: ActFn | _HasAct,
+    reset_seeds: Sequence[int] | np.ndarray,
+    n_steps: int,
+    *,
+    epoch: int = 0,
+    metadata: TaskMetadata | None = None,
+) -> Rollouts:
+    """Run one deterministic episode per env, all stepped together; return their :class:`Rollouts`.
+
+    Parameters
+    ----------
+    envs : sequence of gymnasium.Env of length N, or a SyncVectorEnv
+        One env per episode, all of the same task (a ``SyncVectorEnv``'s own envs are used directly,
+        without its auto-reset). They may be reused across calls: each is reset with its seed.
+    policy : callable or object with ``act``
+        Deterministic batched policy, ``(N, obs_dim) -> (N, act_dim)``; called once per step.
+    reset_seeds : array of int, shape (N,)
+        Seed passed to ``env.reset`` for each episode.
+    n_steps : int
+        Maximum steps per episode. An episode ends earlier when its env terminates or truncates.
+    epoch : int
+        Checkpoint epoch written into the result.
+    metadata : TaskMetadata, optional
+        Pure reward key and target speed for the statistics; read from ``envs[0]`` when omitted.
+
+    Returns
+    -------
+    Rollouts
+        ``actions`` (N, L, D) raw policy outputs; ``applied_actions`` (N, L, D) from
+        ``info["applied_action"]`` where the env provides it, else the action clipped to the
+        action space; ``observations`` (N, L, O) after each step; ``info[key]`` (N, L) for every
+        scalar info term plus ``reward`` (the value ``step`` returned) unless info has one;
+        ``lengths`` (N,); ``reset_seeds`` (N,); ``stats`` from
+        :func:`motorsynergy.rundata.episode_stats` when the env reports ``ori_reward`` and
+        ``energy``. ``L`` is the longest episode; entries past an episode's end are NaN.
+
+    Notes
+    -----
+    Per-step statistics follow reference A.4: for episode :math:`e` of length :math:`L_e`,
+    :math:`P_e = \\sum_{t<L_e} r^{ori}_t + L_e v^*` and :math:`E_e = \\sum_{t<L_e} \\text{energy}_t`.
+    """
+    env_list = list(getattr(envs, "envs", envs))
+    seeds = np.asarray(reset_seeds, dtype=np.int64)
+    n = len(env_list)
+    if seeds.shape != (n,):
+        raise MotorsynergyError(
+            f"reset_seeds must have one seed per env, shape ({n},); got shape {seeds.shape}",
+            where="rollout(reset_seeds=...)",
+            fix="pass as many seeds as envs",
+        )
+    if n == 0 or int(n_steps) < 1:
+        raise MotorsynergyError(
+            f"need at least one env and one step, got {n} envs and n_steps={n_steps}", where="rollout"
+        )
+    act_fn = _as_act_fn(policy)
+    space = env_list[0].action_space
+    low, high = np.asarray(space.low, dtype=np.float64), np.asarray(space.high, dtype=np.float64)
+    n_joints = int(np.prod(space.shape))
+    meta = metadata if metadata is not None else task_metadata(env_list[0])
+
+    first = [env.reset(seed=int(seed))[0] for env, seed in zip(env_list, seeds, strict=True)]
+    obs = np.stack([np.asarray(o, dtype=np.float64).ravel() for o in first])  # (N, O)
+    obs_dim = obs.shape[1]
+    observations = np.full((n, n_steps, obs_dim), np.nan)  # (n_episodes, n_steps, obs_dim)
+    actions: np.ndarray | None = None  # (n_episodes, n_steps, n_joints), dtype of the policy output
+    applied = np.full((n, n_steps, n_joints), np.nan)  # (n_episodes, n_steps, n_joints)
+    info_terms: dict[str, np.ndarray] = {}  # key -> (n_episodes, n_steps)
+    skipped: set[str] = set(_NOT_INFO_TERMS)
+    lengths = np.zeros(n, dtype=np.int64)
+    running = np.ones(n, dtype=bool)
+
+    for t in range(int(n_steps)):
+        batch = np.asarray(act_fn(obs))  # TRY NOT TO MODIFY: one batched policy call per step
+        if actions is None:
+            if batch.shape != (n, n_joints):
+                raise MotorsynergyError(
+                    f"policy returned actions of shape {batch.shape}, expected ({n}, {n_joints}) "
+                    f"for {n} observations of shape ({obs_dim},)",
+                    where="rollout(policy=...)",
+                    fix="the policy must map (B, obs_dim) observations to (B, act_dim) actions",
+                )
+            dtype = batch.dtype if batch.dtype.kind == "f" else np.float64
+            actions = np.full((n, n_steps, n_joints), np.nan, dtype=dtype)
+        for i in np.flatnonzero(running):
+            env = env_list[i]
+            action = batch[i]
+            next_obs, reward, terminated, truncated, info = env.step(action)
+            obs[i] = np.asarray(next_obs, dtype=np.float64).ravel()
+            observations[i, t] = obs[i]
+            actions[i, t] = action
+            applied_action = info.get("applied_action")
+            applied[i, t] = (
+                np.clip(action, low, high) if applied_action is None else np.asarray(applied_action).ravel()
+            )
+            for key, value in info.items():
+                if key in skipped:
+                    continue
+                column = info_terms.get(key)
+                if column is None:
+                    if not _is_scalar_term(value):
+                        skipped.add(key)
+                        continue
+                    column = info_terms[key] = np.full((n, n_steps), np.nan)
+                column[i, t] = value
+            if "reward" not in info:
+                column = info_terms.get("reward")
+                if column is None:
+                    column = info_terms["reward"] = np.full((n, n_steps), np.nan)
+                column[i, t] = reward
+            if terminated or truncated:
+                running[i] = False
+                lengths[i] = t + 1
+        if not running.any():
+            break
+    lengths[running] = int(n_steps)
+
+    longest = int(lengths.max())
+    assert actions is not None
+    info_out = {key: value[:, :longest] for key, value in info_terms.items()}
+    stats: dict[str, float] = {}
+    if "ori_reward" in info_out and "energy" in info_out:
+        pure_key = meta.pure_key if meta.pure_key in info_out else None
+        stats = episode_stats(info_out, lengths, pure_key=pure_key, speed_offset=meta.speed_offset)
+    return Rollouts(
+        actions=actions[:, :longest],
+        applied_actions=applied[:, :longest],
+        observations=observations[:, :longest],
+        lengths=lengths,
+        epoch=int(epoch),
+        reset_seeds=seeds,
+        info=info_out,
+        stats=stats,
+    )
+
+
+def collect_policy(
+    policy: ActFn | _HasAct,
+    env_id: str,
+    env_kwargs: Mapping[str, Any] | None = None,
+    config: CollectConfig | None = None,
+    *,
+    epoch: int = 0,
+    envs: Sequence[gymnasium.Env] | None = None,
+    reset_seeds: Sequence[int] | np.ndarray | None = None,
+) -> Rollouts:
+    """Collect ``config.n_episodes`` deterministic rollouts of ``policy`` on ``env_id``.
+
+    ``envs`` (N envs of that id) may be passed to reuse them across checkpoints; otherwise N envs are
+    built and closed here. ``reset_seeds`` overrides the seeds of ``config`` (to repeat a recorded
+    collection exactly, pass the ``reset_seeds`` of its file).
+    """
+    config = config or CollectConfig()
+    seeds = reset_seeds_for(config) if reset_seeds is None else np.asarray(reset_seeds, dtype=np.int64)
+    own = envs is None
+    env_list = [make_env(env_id, env_kwargs) for _ in range(len(seeds))] if own else list(envs)
+    try:
+        return rollout(env_list, policy, seeds, config.n_steps, epoch=epoch)
+    finally:
+        if own:
+            for env in env_list:
+                env.close()
+
+
+def collect_checkpoint(
+    checkpoint_dir: str | os.PathLike[str],
+    config: CollectConfig | None = None,
+    *,
+    envs: Sequence[gymnasium.Env] | None = None,
+    reset_seeds: Sequence[int] | np.ndarray | None = None,
+) -> Rollouts:
+    """Load the policy of one checkpoint (:func:`motorsynergy.rl.load_policy`) and collect its rollouts."""
+    from motorsynergy.rl import load_policy
+
+    policy = load_policy(checkpoint_dir)
+    return collect_policy(
+        policy,
+        policy.env_id,
+        policy.env_kwargs,
+        config,
+        epoch=int(policy.epoch),
+        envs=envs,
+        reset_seeds=reset_seeds,
+    )
