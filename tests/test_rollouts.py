@@ -4,11 +4,11 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from test_rollouts_support import make_cheetah, mlp_policy, rowwise_policy
 
 from motorsynergy import MotorsynergyError
 from motorsynergy.rollouts import CollectConfig, reset_seeds_for, rollout
 from motorsynergy.rundata import load_rollouts, save_rollouts
+from test_rollouts_support import make_cheetah, mlp_policy, rowwise_policy
 
 
 def _single_episode(policy, seed, n_steps, max_steps=1000):

@@ -55,7 +55,9 @@ def select_checkpoints(
     [10, 20]
     """
     if int(every) < 1:
-        raise MotorsynergyError(f"every must be >= 1, got {every}", where="--every", fix="use 1 for all checkpoints")
+        raise MotorsynergyError(
+            f"every must be >= 1, got {every}", where="--every", fix="use 1 for all checkpoints"
+        )
     if epochs is not None:
         have = {e for e, _ in checkpoints}
         missing = sorted(set(epochs) - have)

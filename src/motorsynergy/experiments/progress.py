@@ -34,7 +34,7 @@ class Event:
     total: int
     """Items in this stage and run."""
     action: str
-    """``start``, ``done``, ``skip``, ``redo`` (a bad or stale output found), ``finish``."""
+    """``start``, ``done``, ``skip``, ``redo`` (a bad or stale output found), ``finish``, ``info``."""
     detail: str = ""
     seconds: float = 0.0
     """Seconds the item took (``done``), or the stage took (``finish``)."""
@@ -47,7 +47,7 @@ def format_seconds(seconds: float) -> str:
     seconds = max(0.0, float(seconds))
     if seconds < 60:
         return f"{seconds:.1f} s" if seconds < 10 else f"{seconds:.0f} s"
-    minutes, sec = divmod(int(round(seconds)), 60)
+    minutes, sec = divmod(round(seconds), 60)
     if minutes < 60:
         return f"{minutes} min {sec:02d} s"
     hours, minutes = divmod(minutes, 60)
@@ -81,7 +81,8 @@ class _Tracker:
         self.done += 1
         self.worked += 1
         self.work_seconds += seconds
-        self.progress.emit(Event(self.stage, self.run, self.done, self.total, "done", detail, seconds, self._eta()))
+        event = Event(self.stage, self.run, self.done, self.total, "done", detail, seconds, self._eta())
+        self.progress.emit(event)
 
     def finish(self, detail: str = "") -> None:
         elapsed = time.perf_counter() - self.started
@@ -109,6 +110,10 @@ class Progress:
         self.emit(Event(stage, run, 0, total, "start", detail))
         return tracker
 
+    def emit_line(self, stage: str, run: str, text: str) -> None:
+        """A free-form report (``action="info"``), e.g. a training epoch."""
+        self.emit(Event(stage, run, 0, 0, "info", text))
+
     def emit(self, event: Event) -> None:
         self.events.append(event)
         if self.stream is not None and (self.verbose or event.action != "skip" or event.done == event.total):
@@ -120,6 +125,8 @@ class Progress:
     @staticmethod
     def format(event: Event) -> str:
         head = f"[{event.stage}] {event.run}"
+        if event.action == "info":
+            return f"{head}  {event.detail}"
         if event.action == "start":
             return f"{head}  {event.total} to check" + (f"  ({event.detail})" if event.detail else "")
         if event.action == "finish":

@@ -44,6 +44,12 @@ class _HasAct(Protocol):
     def act(self, observations: np.ndarray) -> Any: ...
 
 
+def _env_action_fn(policy: Any) -> Callable[[np.ndarray], np.ndarray] | None:
+    """The policy's map from its [-1, 1] actions to the env's bounds (``Policy.env_action``), if it has one."""
+    env_action = getattr(policy, "env_action", None)
+    return env_action if callable(env_action) else None
+
+
 @dataclass(frozen=True)
 class CollectConfig:
     """How many rollouts of which length, from which reset seeds (reference A.1: 10 × 1000)."""
@@ -109,7 +115,9 @@ def rollout(
         One env per episode, all of the same task (a ``SyncVectorEnv``'s own envs are used directly,
         without its auto-reset). They may be reused across calls: each is reset with its seed.
     policy : callable or object with ``act``
-        Deterministic batched policy, ``(N, obs_dim) -> (N, act_dim)``; called once per step.
+        Deterministic batched policy, ``(N, obs_dim) -> (N, act_dim)``; called once per step. When it
+        also has ``env_action`` (:class:`motorsynergy.rl.Policy`), the env receives
+        ``env_action(actions)`` (the affine map from [-1, 1] to the env's bounds used in training).
     reset_seeds : array of int, shape (N,)
         Seed passed to ``env.reset`` for each episode.
     n_steps : int
@@ -123,10 +131,10 @@ def rollout(
     -------
     Rollouts
         ``actions`` (N, L, D) raw policy outputs; ``applied_actions`` (N, L, D) from
-        ``info["applied_action"]`` where the env provides it, else the action clipped to the
-        action space; ``observations`` (N, L, O) after each step; ``info[key]`` (N, L) for every
-        scalar info term plus ``reward`` (the value ``step`` returned) unless info has one;
-        ``lengths`` (N,); ``reset_seeds`` (N,); ``stats`` from
+        ``info["applied_action"]`` where the env provides it, else the action sent to ``step``
+        (``env_action(a)``, or ``a`` clipped to the action space); ``observations`` (N, L, O)
+        after each step; ``info[key]`` (N, L) for every scalar info term, plus ``reward`` (the
+        value ``step`` returned) unless info has one; ``lengths`` (N,); ``reset_seeds`` (N,); ``stats`` from
         :func:`motorsynergy.rundata.episode_stats` when the env reports ``ori_reward`` and
         ``energy``. ``L`` is the longest episode; entries past an episode's end are NaN.
 
@@ -149,6 +157,7 @@ def rollout(
             f"need at least one env and one step, got {n} envs and n_steps={n_steps}", where="rollout"
         )
     act_fn = _as_act_fn(policy)
+    to_env = _env_action_fn(policy)
     space = env_list[0].action_space
     low, high = np.asarray(space.low, dtype=np.float64), np.asarray(space.high, dtype=np.float64)
     n_joints = int(np.prod(space.shape))
@@ -177,17 +186,15 @@ def rollout(
                 )
             dtype = batch.dtype if batch.dtype.kind == "f" else np.float64
             actions = np.full((n, n_steps, n_joints), np.nan, dtype=dtype)
+        sent = np.clip(batch, low, high) if to_env is None else np.asarray(to_env(batch), dtype=np.float64)
         for i in np.flatnonzero(running):
             env = env_list[i]
-            action = batch[i]
-            next_obs, reward, terminated, truncated, info = env.step(action)
+            next_obs, reward, terminated, truncated, info = env.step(sent[i])
             obs[i] = np.asarray(next_obs, dtype=np.float64).ravel()
             observations[i, t] = obs[i]
-            actions[i, t] = action
+            actions[i, t] = batch[i]
             applied_action = info.get("applied_action")
-            applied[i, t] = (
-                np.clip(action, low, high) if applied_action is None else np.asarray(applied_action).ravel()
-            )
+            applied[i, t] = sent[i] if applied_action is None else np.asarray(applied_action).ravel()
             for key, value in info.items():
                 if key in skipped:
                     continue

@@ -1,0 +1,122 @@
+"""The analyze and summarize stages, redone only when their inputs or settings changed.
+
+``analyze``: ``<run>/synergy.csv`` from every ``rollouts/*.npz`` of the run with the
+run's analysis settings (``run.json``'s ``analysis_agent`` row of
+:func:`motorsynergy.synergy.settings.analysis_settings`, plus per-experiment
+overrides), through :func:`motorsynergy.synergy.analyze_run`. Its fingerprint is
+the settings and the digest of every rollout file, so a re-collected checkpoint
+or a changed setting redoes it, and nothing else does.
+
+``summarize``: per-run and across-run summaries of an experiment through
+:func:`motorsynergy.synergy.summarize_experiment`; fingerprint = the digests of
+every ``synergy.csv`` under the experiment.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import os
+import time
+from collections.abc import Mapping
+from pathlib import Path
+from typing import Any
+
+from motorsynergy.errors import MotorsynergyError
+from motorsynergy.experiments.collect import run_label
+from motorsynergy.experiments.manifest import Manifest, file_digest, fingerprint
+from motorsynergy.experiments.progress import Progress
+from motorsynergy.fileio import read_json
+
+__all__ = ["analyze_run_stage", "resolve_settings", "summarize_stage"]
+
+#: Gymnasium ids without ``task_info`` whose body matches a reference agent's analysis settings.
+GYMNASIUM_AGENTS = {"HalfCheetah-v4": "HC", "HalfCheetah-v5": "HC"}
+
+
+def resolve_settings(
+    run: str | os.PathLike[str], agent: str | None = None, overrides: Mapping[str, Any] | None = None
+) -> Any:
+    """The analysis settings of a run: ``agent`` or ``run.json``'s ``analysis_agent``, then ``overrides``."""
+    from motorsynergy.synergy.settings import analysis_settings
+
+    run = Path(run)
+    meta = read_json(run / "run.json")
+    agent = agent or meta.get("analysis_agent") or GYMNASIUM_AGENTS.get(str(meta.get("env_id")))
+    if not agent:
+        raise MotorsynergyError(
+            f"run.json names no analysis_agent for env {meta.get('env_id')!r}",
+            where=str(run / "run.json"),
+            fix="pass the reference agent whose settings to use, e.g. --analysis-agent HC",
+        )
+    return analysis_settings(agent, **dict(overrides or {}))
+
+
+def _settings_dict(settings: Any) -> Any:
+    return dataclasses.asdict(settings) if dataclasses.is_dataclass(settings) else repr(settings)
+
+
+def analyze_run_stage(
+    run: str | os.PathLike[str],
+    *,
+    agent: str | None = None,
+    overrides: Mapping[str, Any] | None = None,
+    progress: Progress | None = None,
+) -> tuple[Path, bool]:
+    """Write ``<run>/synergy.csv`` unless a current one exists; return ``(path, redone)``."""
+    from motorsynergy.synergy import analyze_run
+
+    run = Path(run)
+    progress = progress or Progress()
+    settings = resolve_settings(run, agent, overrides)
+    files = sorted((run / "rollouts").glob("*.npz"))
+    if not files:
+        raise MotorsynergyError(
+            "no rollout files to analyse", where=str(run / "rollouts"), fix="collect the run first"
+        )
+    wanted = fingerprint("synergy", _settings_dict(settings), [(f.name, file_digest(f)) for f in files])
+    out = run / "synergy.csv"
+    manifest = Manifest(run)
+    tracker = progress.stage("analyze", run_label(run), 1, f"{len(files)} rollout files, agent {settings.agent}")
+    reason = manifest.is_current("synergy", out.name, out, wanted)
+    if reason is None:
+        tracker.skip("synergy.csv")
+        tracker.finish()
+        return out, False
+    if reason != "missing":
+        tracker.redo(f"synergy.csv is {reason}; analysing again")
+    started = time.perf_counter()
+    written = Path(analyze_run(run, settings))
+    manifest.record("synergy", out.name, written, wanted, rollouts=len(files))
+    tracker.done_item("synergy.csv", time.perf_counter() - started)
+    tracker.finish()
+    return written, True
+
+
+def summarize_stage(experiment: str | os.PathLike[str], *, progress: Progress | None = None) -> tuple[Any, bool]:
+    """Summarise every analysed run of ``experiment`` unless the summary is current; return ``(paths, redone)``."""
+    from motorsynergy.synergy import summarize_experiment
+
+    experiment = Path(experiment)
+    progress = progress or Progress()
+    tables = sorted(experiment.rglob("synergy.csv"))
+    if not tables:
+        raise MotorsynergyError(
+            "no synergy.csv under this experiment", where=str(experiment), fix="analyse its runs first"
+        )
+    wanted = fingerprint("summary", [(p.relative_to(experiment).as_posix(), file_digest(p)) for p in tables])
+    manifest = Manifest(experiment)
+    out = experiment / "summary.csv"
+    tracker = progress.stage("summarize", experiment.name, 1, f"{len(tables)} runs")
+    reason = manifest.is_current("summary", out.name, out, wanted)
+    if reason is None:
+        tracker.skip("summary.csv")
+        tracker.finish()
+        return out, False
+    if reason != "missing":
+        tracker.redo(f"summary.csv is {reason}; summarising again")
+    started = time.perf_counter()
+    written = summarize_experiment(experiment)
+    manifest.record("summary", out.name, out, wanted, runs=len(tables))
+    tracker.done_item("summary.csv", time.perf_counter() - started)
+    tracker.finish()
+    return written, True
