@@ -20,6 +20,7 @@ import numpy as np
 class FakeTaskInfo:
     pure_reward_key: str | None = "reward_forward"
     target_speed: float | None = None
+    analysis_agent: str | None = "HC"
 
 
 class CheetahTerms(gymnasium.Wrapper):
@@ -45,6 +46,16 @@ class CheetahTerms(gymnasium.Wrapper):
 
 def make_cheetah(max_steps: int = 1000, target_speed: float | None = None) -> gymnasium.Env:
     return CheetahTerms(gymnasium.make("HalfCheetah-v5", max_episode_steps=max_steps), target_speed)
+
+
+#: A Gymnasium id for CheetahTerms, so the rl layer can train on it through gymnasium.make.
+TEST_ENV_ID = "MotorsynergyTestCheetah-v0"
+
+
+def register_test_env() -> str:
+    if TEST_ENV_ID not in gymnasium.registry:
+        gymnasium.register(id=TEST_ENV_ID, entry_point=make_cheetah)
+    return TEST_ENV_ID
 
 
 def mlp_policy(obs_dim: int = 17, act_dim: int = 6, hidden: int = 16, seed: int = 0, scale: float = 1.0):

@@ -150,16 +150,14 @@ def _train_stage(config: PipelineConfig, progress: Progress, report: PipelineRep
 
     wanted = _learning_part(_train_config(config, config.seeds, resume=False))
     made_from = fingerprint("train", wanted)
-    tracker = progress.stage("train", f"{config.env_id}/{config.algo}", len(config.seeds),
-                             f"{config.epochs} epochs, seeds {list(config.seeds)}")
-    todo: list[int] = []
-    resume = False
+    detail = f"{config.epochs} epochs, seeds {list(config.seeds)}"
+    tracker = progress.stage("train", f"{config.env_id}/{config.algo}", len(config.seeds), detail)
+    groups: dict[int, list[int]] = {}  # last complete epoch -> seeds to train from there
     for seed, run in zip(config.seeds, config.run_dirs(), strict=True):
-        manifest = Manifest(run)
-        record = manifest.entry("train", "config")
-        if not (run / "run.json").is_file() and not run.exists():
-            todo.append(seed)
+        if not run.exists():
+            groups.setdefault(0, []).append(seed)
             continue
+        record = Manifest(run).entry("train", "config")
         if record is not None and record.get("fingerprint") != made_from:
             raise MotorsynergyError(
                 "this run was trained with a different config: "
@@ -173,37 +171,43 @@ def _train_stage(config: PipelineConfig, progress: Progress, report: PipelineRep
             report.train_skipped.append(seed)
             tracker.skip(f"seed {seed}: {epochs_done} epochs")
             continue
-        todo.append(seed)
-        resume = True  # some run of this call exists already: continue it, never start it over
         if epochs_done:
             tracker.redo(f"seed {seed}: resuming after epoch {epochs_done}")
-    if not todo:
+        groups.setdefault(epochs_done, []).append(seed)
+    if not groups:
         tracker.finish("all seeds already trained")
         return
 
-    started = time.perf_counter()
-    label = f"{config.env_id}/{config.algo}/seeds {todo}"
-    epoch_started = [time.perf_counter()]
+    for seeds in groups.values():  # written before training, so an interrupted run is known as ours
+        for seed in seeds:
+            manifest = Manifest(run_dir(config.results, config.experiment, config.env_id, config.algo, seed))
+            manifest.data.setdefault("train", {})["config"] = {"fingerprint": made_from, "config": wanted}
+            manifest.save()
+    # seeds that stopped at the same epoch train together (one process, vmapped over seeds)
+    for epochs_done, seeds in sorted(groups.items()):
+        started = time.perf_counter()
+        label = f"{config.env_id}/{config.algo}/seed-" + ",".join(str(s) for s in seeds)
+        last = [started, epochs_done]
 
-    def progress_fn(epoch: int, metrics: Mapping[str, Any]) -> None:
-        now = time.perf_counter()
-        took, epoch_started[0] = now - epoch_started[0], now
-        left = (int(config.epochs) - int(epoch)) * took
-        score = metrics.get("eval/return", metrics.get("train/episode_return"))
-        shown = f"  return {float(score):.1f}" if score is not None else ""
-        progress.emit_line(
-            "train", label, f"epoch {epoch}/{config.epochs}{shown}  {format_seconds(took)}/epoch"
-            f"  ~{format_seconds(left)} left"
-        )
+        def progress_fn(env_steps: int, metrics: Mapping[str, Any], label: str = label, last: list = last) -> None:
+            now = time.perf_counter()
+            epoch = int(metrics.get("epoch", last[1] + 1))
+            per_epoch = (now - last[0]) / max(epoch - last[1], 1)
+            last[0], last[1] = now, epoch
+            score = metrics.get("eval/return_mean", metrics.get("train/return"))
+            shown = f"  return {float(score):.1f}" if score is not None and score == score else ""
+            progress.emit_line(
+                "train",
+                label,
+                f"epoch {epoch}/{config.epochs}{shown}  {format_seconds(per_epoch)}/epoch"
+                f"  ~{format_seconds((int(config.epochs) - epoch) * per_epoch)} left",
+            )
 
-    for seed in todo:  # written before training, so an interrupted run is recognised as ours on resume
-        manifest = Manifest(run_dir(config.results, config.experiment, config.env_id, config.algo, seed))
-        manifest.data.setdefault("train", {})["config"] = {"fingerprint": made_from, "config": wanted}
-        manifest.save()
-    train(_train_config(config, tuple(todo), resume=resume), progress_fn=progress_fn)
-    report.trained.extend(todo)
-    for seed in todo:
-        tracker.done_item(f"seed {seed}", (time.perf_counter() - started) / len(todo))
+        # resume=True also starts fresh runs that have no checkpoint yet
+        train(_train_config(config, tuple(seeds), resume=True), progress_fn=progress_fn)
+        report.trained.extend(seeds)
+        for seed in seeds:
+            tracker.done_item(f"seed {seed}", (time.perf_counter() - started) / len(seeds))
     tracker.finish()
 
 

@@ -89,12 +89,16 @@ class _Tracker:
         self.progress.emit(Event(self.stage, self.run, self.done, self.total, "finish", detail, elapsed))
 
 
+#: Default stream: whatever ``sys.stdout`` is when a line is printed (not when the object is made).
+STDOUT = "stdout"
+
+
 class Progress:
     """Prints pipeline events as lines on ``stream`` (``None``: silent) and forwards them to ``on_event``."""
 
     def __init__(
         self,
-        stream: TextIO | None = sys.stdout,
+        stream: TextIO | str | None = STDOUT,
         on_event: Callable[[Event], None] | None = None,
         *,
         verbose: bool = False,
@@ -117,8 +121,9 @@ class Progress:
     def emit(self, event: Event) -> None:
         self.events.append(event)
         if self.stream is not None and (self.verbose or event.action != "skip" or event.done == event.total):
-            self.stream.write(self.format(event) + "\n")
-            self.stream.flush()
+            stream = sys.stdout if self.stream == STDOUT else self.stream
+            stream.write(self.format(event) + "\n")
+            stream.flush()
         if self.on_event is not None:
             self.on_event(event)
 

@@ -1,0 +1,61 @@
+"""``motorsynergy collect RUN [--every K] [--episodes 10] [--steps 1000]``: roll out every checkpoint of a run.
+
+A thin call to :func:`motorsynergy.experiments.collect_run`. ``RUN`` may also be an
+experiment folder: every run under it (each folder with a ``run.json``) is collected.
+Checkpoints already collected with the same settings are skipped; a missing,
+corrupt or stale rollout file is reported and collected again.
+"""
+
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+
+from motorsynergy.errors import MotorsynergyError
+
+__all__ = ["find_runs", "register"]
+
+
+def find_runs(path: Path) -> list[Path]:
+    """``path`` itself when it is a run folder (has ``run.json``), else every run folder below it."""
+    if (path / "run.json").is_file():
+        return [path]
+    runs = sorted(p.parent for p in path.rglob("run.json"))
+    if not runs:
+        raise MotorsynergyError(
+            "not a run folder and no run folder (with run.json) below it",
+            where=str(path),
+            fix="pass results/<experiment>/<env-id>/<algo>/seed-<k>, or an experiment folder",
+        )
+    return runs
+
+
+def _handler(args: argparse.Namespace) -> int:
+    from motorsynergy.experiments import Progress, collect_run
+    from motorsynergy.rollouts import CollectConfig
+
+    config = CollectConfig(n_episodes=args.episodes, n_steps=args.steps, seed=args.seed)
+    progress = Progress(verbose=args.verbose)
+    for target in args.run:
+        for run in find_runs(Path(target)):
+            collect_run(run, config, every=args.every, epochs=args.epochs, progress=progress)
+    return 0
+
+
+def register(subparsers: argparse._SubParsersAction) -> None:
+    parser = subparsers.add_parser(
+        "collect",
+        help="deterministic rollouts of every checkpoint of a run (rollouts/<epoch>.npz)",
+        description=__doc__.split("\n\n", 1)[0],
+    )
+    parser.add_argument("run", nargs="+", help="run folder(s), or experiment folder(s) holding runs")
+    parser.add_argument("--every", type=int, default=1, metavar="K",
+                        help="collect checkpoints whose epoch is a multiple of K (default: all)")
+    parser.add_argument("--epochs", type=int, nargs="+", default=None, metavar="E",
+                        help="collect exactly these checkpoint epochs instead")
+    parser.add_argument("--episodes", type=int, default=10, help="rollouts per checkpoint (default 10)")
+    parser.add_argument("--steps", type=int, default=1000, help="maximum steps per rollout (default 1000)")
+    parser.add_argument("--seed", type=int, default=1_000_000,
+                        help="episode i is reset with seed SEED+i (default 1000000); recorded in each file")
+    parser.add_argument("-v", "--verbose", action="store_true", help="also list checkpoints already collected")
+    parser.set_defaults(func=_handler)
