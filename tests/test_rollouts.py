@@ -17,7 +17,7 @@ def _single_episode(policy, seed, n_steps, max_steps=1000):
     obs, _ = env.reset(seed=int(seed))
     acts, obs_list, energy, ori = [], [], [], []
     for _ in range(n_steps):
-        action = np.asarray(policy(obs[None]))[0]
+        action = np.asarray(policy(obs[None].astype(np.float32)))[0]
         obs, _, terminated, truncated, info = env.step(action)
         acts.append(action)
         obs_list.append(obs)
