@@ -1,0 +1,34 @@
+"""``motorsynergy demo --out DIR``: the README's main job, a small real experiment end to end.
+
+Trains SAC on paper 2's 4-joint planar arm from two seeds, rolls out every checkpoint,
+measures spatial and spatiotemporal synergies and summarises them (a thin call to
+:func:`motorsynergy.experiments.demo.run_demo`). A few minutes on 2 cores; run it
+again to finish an interrupted demo or to re-print its results.
+"""
+
+from __future__ import annotations
+
+import argparse
+
+__all__ = ["register"]
+
+
+def _handler(args: argparse.Namespace) -> int:
+    from motorsynergy.experiments import Progress
+    from motorsynergy.experiments.demo import run_demo
+
+    run_demo(args.out, seeds=tuple(args.seeds), epochs=args.epochs, progress=Progress(verbose=args.verbose))
+    return 0
+
+
+def register(subparsers: argparse._SubParsersAction) -> None:
+    parser = subparsers.add_parser(
+        "demo",
+        help="a small real experiment end to end: train -> collect -> analyze -> summarize (minutes)",
+        description=__doc__.split("\n\n", 1)[0],
+    )
+    parser.add_argument("--out", default="results", help="results folder (default results); writes <out>/demo/")
+    parser.add_argument("--seeds", type=int, nargs="+", default=[1, 2], help="training seeds (default 1 2)")
+    parser.add_argument("--epochs", type=int, default=20, help="training epochs of 1000 steps (default 20)")
+    parser.add_argument("-v", "--verbose", action="store_true", help="also list work already done")
+    parser.set_defaults(func=_handler)
