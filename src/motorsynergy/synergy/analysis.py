@@ -1,0 +1,328 @@
+"""Synergy analysis of arrays, checkpoints, runs and experiments (spec B, the reference recipe of B.12).
+
+Per checkpoint: first ``n_episodes`` episodes -> end-aligned trim of unequal episodes (B.2) -> window
+(B.3) -> phase roll (B.4, spatiotemporal only) -> one SVD for the spatiotemporal curve (B.5), one
+eigendecomposition for the spatial curve (B.6) -> areas with the B.7 weights -> P, PI, E, PP, PPI (B.8).
+Per run, checkpoints are processed from the last to the first, as the reference did, so that its
+carried-over window length (B.3, ``m <= 300``) is reproduced; optional divergence removal (B.9); the
+table ``synergy.csv`` has the columns and row order of the reference ``*_all_surface.csv``.
+"""
+
+from __future__ import annotations
+
+import os
+import re
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Literal
+
+import numpy as np
+
+from motorsynergy.errors import MotorsynergyError
+from motorsynergy.fileio import read_json
+from motorsynergy.rundata import Rollouts, load_rollouts
+from motorsynergy.synergy.decompose import SynergyDecomposition, spatial_synergy, spatiotemporal_synergy
+from motorsynergy.synergy.performance import divergent_checkpoints, performance_indices
+from motorsynergy.synergy.preprocess import (
+    Window,
+    check_episodes,
+    distance_window_length,
+    end_align,
+    phase_align,
+    place_window,
+)
+from motorsynergy.synergy.settings import AnalysisSettings, analysis_settings
+from motorsynergy.synergy.tables import write_csv
+
+__all__ = [
+    "SYNERGY_COLUMNS",
+    "CheckpointSynergy",
+    "analyze_array",
+    "analyze_checkpoint",
+    "analyze_experiment",
+    "analyze_run",
+    "find_runs",
+    "synergy_csv_path",
+]
+
+#: Columns of ``synergy.csv``, those of the reference ``*_all_surface.csv`` (B.10).
+SYNERGY_COLUMNS = ("Checkpoint", "Surface Area", "P", "PI", "E", "PP", "PPI", "Spatial area")
+
+
+def analyze_array(
+    x: np.ndarray,
+    kind: Literal["spatial", "spatiotemporal"],
+    *,
+    start: int = 0,
+    length: int | None = None,
+    align_joint: int | None = None,
+    n_components: int | None = None,
+    where: str = "data",
+) -> SynergyDecomposition:
+    """Synergies of any (n_episodes, n_steps, n_joints) array with a fixed window (the generic tool).
+
+    Parameters
+    ----------
+    x : ndarray of shape (n_episodes, n_steps, n_joints)
+    kind : {"spatial", "spatiotemporal"}
+    start, length : int
+        Window ``[start, start + length)``; ``length=None`` runs to the end.
+    align_joint : int, optional
+        Phase-align each episode's window to the argmax of this joint (B.4) before a spatiotemporal
+        decomposition; ``None`` keeps the data as it is. Spatial results never depend on it.
+    n_components : int, optional
+        K (default: ``n_episodes - 1`` spatiotemporal, ``n_joints`` spatial).
+    """
+    arr = check_episodes(x, where=where)
+    n_steps = arr.shape[1]
+    stop = n_steps if length is None else start + length
+    if start < 0 or (length is not None and length < 1) or stop > n_steps:
+        raise MotorsynergyError(
+            f"window [{start}, {stop}) does not fit in {n_steps} steps",
+            where=where,
+            fix=f"choose START >= 0 and START + LENGTH <= {n_steps}",
+        )
+    win = arr[:, start:stop]
+    if kind == "spatial":
+        return spatial_synergy(win, n_components, where=where)
+    if kind == "spatiotemporal":
+        if align_joint is not None:
+            win = phase_align(win, align_joint)
+        return spatiotemporal_synergy(win, n_components, where=where)
+    raise MotorsynergyError(
+        f"unknown synergy type {kind!r}", where="type", fix="use 'spatial' or 'spatiotemporal'"
+    )
+
+
+@dataclass(frozen=True, eq=False)
+class CheckpointSynergy:
+    """The analysis of one checkpoint."""
+
+    epoch: int
+    window: Window
+    common_length: int
+    """m of B.2 as used by the window rule (the shortest episode; ``max_length`` for equal-length files)."""
+    spatiotemporal: SynergyDecomposition
+    spatial: SynergyDecomposition
+
+
+def analyze_checkpoint(
+    rollouts: Rollouts,
+    settings: AnalysisSettings,
+    previous_length: int | None = None,
+    *,
+    where: str = "rollouts",
+) -> CheckpointSynergy:
+    """Analyse one checkpoint's rollouts with the reference rules (B.2-B.7).
+
+    ``previous_length`` is the window length left by the previously processed checkpoint (the
+    reference carried it over when the common episode length m <= ``settings.carry_threshold``);
+    ``None`` means ``settings.initial_length``. The result's ``window.length`` is the value to carry on.
+    """
+    n = min(settings.n_episodes, rollouts.n_episodes)
+    actions = np.asarray(rollouts.applied_actions)[:n]
+    observations = np.asarray(rollouts.observations)[:n]
+    lengths = rollouts.lengths[:n]
+    if actions.shape[2] != settings.n_joints:
+        raise MotorsynergyError(
+            f"actions have {actions.shape[2]} joints, the settings of {settings.agent!r} "
+            f"expect {settings.n_joints}",
+            where=where,
+            fix="check run.json's analysis_agent, or override n_joints",
+        )
+    if np.unique(lengths).size > 1:  # ragged: end-aligned trim to the shortest episode (B.2)
+        actions, observations = end_align(actions, lengths), end_align(observations, lengths)
+        m_rule = int(lengths.min())
+    else:  # equal lengths: the reference takes m = max_length whatever the true length (B.2, B.11 #7)
+        actions, observations = actions[:, : lengths[0]], observations[:, : lengths[0]]
+        m_rule = settings.max_length
+    actions = check_episodes(actions, where=where)
+    if settings.window == "distance":
+        if m_rule > settings.carry_threshold:
+            index = int(settings.x_speed_index)  # type: ignore[arg-type]
+            if index >= observations.shape[2]:
+                raise MotorsynergyError(
+                    f"x_speed_index {index} is beyond the observation size {observations.shape[2]}",
+                    where=where,
+                    fix="check run.json's analysis_agent, or override x_speed_index",
+                )
+            velocity = check_episodes(observations[:1, :, index : index + 1], where=where, name="observations")
+            length = distance_window_length(velocity[0, :, 0], settings.start, float(settings.desired_dist))
+        else:
+            length = settings.initial_length if previous_length is None else int(previous_length)
+    else:
+        length = int(settings.length)  # type: ignore[arg-type]
+    window = place_window(m_rule, length, settings.start, settings.n_components, max_length=settings.max_length)
+    win = actions[:, window.start : window.start + window.length]
+    if win.shape[1] == 0:
+        raise MotorsynergyError(
+            f"the analysis window [{window.start}, {window.start + window.length}) is empty: episodes have "
+            f"{actions.shape[1]} steps",
+            where=where,
+            fix="lower the window start (--start) or collect longer episodes",
+        )
+    aligned = win if settings.align_joint is None else phase_align(win, settings.align_joint)
+    return CheckpointSynergy(
+        epoch=int(rollouts.epoch),
+        window=window,
+        common_length=m_rule,
+        spatiotemporal=spatiotemporal_synergy(aligned, window.n_components, where=where),
+        spatial=spatial_synergy(win, where=where),
+    )
+
+
+def synergy_csv_path(run_dir: str | os.PathLike[str], *, no_div: bool = False) -> Path:
+    """``<run>/synergy.csv``, or ``<run>/synergy_no_div.csv`` after divergence removal."""
+    return Path(run_dir) / ("synergy_no_div.csv" if no_div else "synergy.csv")
+
+
+def _rollout_files(run: Path) -> list[tuple[int, Path]]:
+    files = []
+    for path in (run / "rollouts").glob("*.npz"):
+        if re.fullmatch(r"\d+", path.stem):
+            files.append((int(path.stem), path))
+    return sorted(files)
+
+
+def _stat(rollouts: Rollouts, name: str, path: Path, *, required: bool = True) -> float:
+    value = rollouts.stats.get(name)
+    if value is None:
+        if not required:
+            return float("nan")
+        raise MotorsynergyError(
+            f"rollout file has no stats/{name}", where=str(path), fix="collect the checkpoint again"
+        )
+    return float(value)
+
+
+def analyze_run(
+    run_dir: str | os.PathLike[str],
+    settings: AnalysisSettings | None = None,
+    *,
+    no_div: bool = False,
+    initial_length: int | None = None,
+) -> Path:
+    """Analyse every ``rollouts/<epoch>.npz`` of a run and write ``synergy.csv`` (+ ``synergy_long.csv``).
+
+    Parameters
+    ----------
+    run_dir : path
+        A run folder (``run.json`` + ``rollouts/``).
+    settings : AnalysisSettings, optional
+        Default: ``analysis_settings(run.json["analysis_agent"])``.
+    no_div : bool
+        Remove divergent checkpoints (B.9) and write ``synergy_no_div.csv`` instead.
+    initial_length : int, optional
+        Window length carried into the first checkpoint with m <= 300 (default ``settings.initial_length``).
+
+    Returns
+    -------
+    Path of the written table. Rows run from the last checkpoint to the first; columns are
+    :data:`SYNERGY_COLUMNS`; ``Checkpoint`` is ``C<epoch>``. The long table has one row per
+    (checkpoint, metric, k) with both R² definitions, both areas, the window and the indices.
+    Nothing is written unless every checkpoint is analysed.
+    """
+    run = Path(run_dir)
+    meta = read_json(run / "run.json")
+    if settings is None:
+        agent = meta.get("analysis_agent")
+        if not agent:
+            raise MotorsynergyError(
+                "run.json has no analysis_agent",
+                where=str(run / "run.json"),
+                fix='add it (e.g. "HC"), or pass settings explicitly',
+            )
+        settings = analysis_settings(str(agent))
+    files = _rollout_files(run)
+    if not files:
+        raise MotorsynergyError(
+            "no rollout files (rollouts/<epoch>.npz)",
+            where=str(run),
+            fix="collect rollouts first (or import legacy data with `motorsynergy import-legacy`)",
+        )
+    results: list[tuple[CheckpointSynergy, dict[str, float]]] = []
+    carried = initial_length
+    for _epoch, path in reversed(files):  # final -> first, the reference order (B.1), for the B.3 carry-over
+        rollouts = load_rollouts(path)
+        result = analyze_checkpoint(rollouts, settings, carried, where=str(path))
+        carried = result.window.length
+        indices = performance_indices(
+            _stat(rollouts, "ori_return_mean", path),
+            _stat(rollouts, "energy_mean", path),
+            _stat(rollouts, "pure_return_mean", path, required=False),
+        )
+        results.append((result, indices))
+    if no_div:
+        p_training_order = np.array([ind["P"] for _, ind in reversed(results)])
+        drop = divergent_checkpoints(p_training_order, settings.div_rate)[::-1]
+        results = [r for r, d in zip(results, drop, strict=True) if not d]
+    rows, long_rows = [], []
+    for result, ind in results:
+        name = f"C{result.epoch}"
+        rows.append(
+            {
+                "Checkpoint": name,
+                "Surface Area": result.spatiotemporal.area("reference"),
+                **ind,
+                "Spatial area": result.spatial.area("reference"),
+            }
+        )
+        long_rows.extend(_long_rows(name, result, ind))
+    out = synergy_csv_path(run, no_div=no_div)
+    write_csv(out.with_name(out.stem.replace("synergy", "synergy_long") + ".csv"), LONG_COLUMNS, long_rows)
+    return write_csv(out, SYNERGY_COLUMNS, rows)
+
+
+#: Columns of the tidy ``synergy_long.csv``.
+LONG_COLUMNS = ("checkpoint", "epoch", "metric", "k", "value")
+
+
+def _long_rows(name: str, result: CheckpointSynergy, ind: dict[str, float]) -> list[dict[str, object]]:
+    rows: list[dict[str, object]] = []
+
+    def add(metric: str, value: float, k: int | str = "") -> None:
+        rows.append({"checkpoint": name, "epoch": result.epoch, "metric": metric, "k": k, "value": value})
+
+    for kind, dec in (("spatiotemporal", result.spatiotemporal), ("spatial", result.spatial)):
+        for definition in ("reference", "vaf"):
+            for k, value in enumerate(dec.r2(definition), start=1):
+                add(f"{kind}/r2_{definition}", float(value), k)
+            add(f"{kind}/area_{definition}", dec.area(definition))
+    add("window/start", float(result.window.start))
+    add("window/length", float(result.window.length))
+    add("window/common_length", float(result.common_length))
+    add("spatiotemporal/n_components", float(result.window.n_components))
+    for key, value in ind.items():
+        add(f"performance/{key}", value)
+    return rows
+
+
+def find_runs(experiment_dir: str | os.PathLike[str]) -> list[Path]:
+    """Run folders ``<experiment>/<env-id>/<algo>/seed-<k>`` holding a ``run.json``, sorted."""
+    root = Path(experiment_dir)
+    if not root.is_dir():
+        raise MotorsynergyError("folder not found", where=str(root), fix="check the experiment path")
+    return sorted(p.parent for p in root.glob("*/*/seed-*/run.json"))
+
+
+def analyze_experiment(
+    experiment_dir: str | os.PathLike[str],
+    settings: AnalysisSettings | None = None,
+    *,
+    no_div: bool = False,
+    initial_length: int | None = None,
+) -> list[Path]:
+    """:func:`analyze_run` on every run of an experiment; returns the written tables.
+
+    Every run starts with the same ``initial_length`` (the reference also carried the window length
+    from one trial to the next in command-line order; that order is not part of a run, so it is not
+    reproduced).
+    """
+    runs = find_runs(experiment_dir)
+    if not runs:
+        raise MotorsynergyError(
+            "no runs (<env-id>/<algo>/seed-<k>/run.json) in this folder",
+            where=str(experiment_dir),
+            fix="pass an experiment folder, e.g. results/legacy",
+        )
+    return [analyze_run(run, settings, no_div=no_div, initial_length=initial_length) for run in runs]

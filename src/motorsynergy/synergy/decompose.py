@@ -1,0 +1,246 @@
+"""Spatiotemporal (spec B.5) and spatial (B.6) synergies from one decomposition each.
+
+Both functions take windowed (and, for spatiotemporal, usually phase-aligned) data of shape
+(n_episodes, n_steps, n_joints), compute **one** SVD / eigendecomposition, and derive from it every
+component count k at once: the cumulative VAF, the R² curve under either definition, synergies W,
+activations C and rank-k reconstructions. Signs are fixed so that the largest-magnitude entry of every
+synergy is positive (results are deterministic). Inputs are never modified.
+
+R² definitions (see ``docs/synergy.md``):
+
+* ``"vaf"`` -- the standard variance accounted for,
+  :math:`\\mathrm{VAF}_k = \\sum_{i\\le k}\\sigma_i^2 / \\sum_i \\sigma_i^2`
+  (equivalently :math:`1 - \\lVert M - \\hat M_k\\rVert_F^2 / \\lVert M\\rVert_F^2`).
+* ``"reference"`` -- the numbers of the papers' CSV files: spatiotemporal
+  :math:`1 - \\sqrt{1 - \\mathrm{VAF}_k}` (the reference used unsquared Frobenius norms), spatial
+  :math:`\\mathrm{VAF}_k` (the reference used squared norms there).
+"""
+
+from __future__ import annotations
+
+import warnings
+from dataclasses import dataclass
+from typing import Literal
+
+import numpy as np
+
+from motorsynergy.errors import MotorsynergyError
+from motorsynergy.synergy.area import AreaRule, area_under_curve
+from motorsynergy.synergy.preprocess import center_episodes, check_episodes
+
+__all__ = ["DEFINITIONS", "SynergyDecomposition", "spatial_synergy", "spatiotemporal_synergy"]
+
+DEFINITIONS = ("reference", "vaf")
+Definition = Literal["reference", "vaf"]
+Kind = Literal["spatial", "spatiotemporal"]
+
+
+def _flip_signs(vectors: np.ndarray) -> np.ndarray:
+    """Per row of ``vectors``, +1 or -1 making its largest-magnitude entry positive."""
+    idx = np.argmax(np.abs(vectors), axis=1)
+    signs = np.sign(vectors[np.arange(vectors.shape[0]), idx])
+    signs[signs == 0] = 1.0
+    return signs
+
+
+def _cumulative_vaf(energies: np.ndarray, n_components: int, where: str) -> np.ndarray:
+    """VAF_k for k = 1..n_components from the per-component energies (sigma² or eigenvalues), descending."""
+    padded = np.zeros(max(n_components, energies.shape[0]))
+    padded[: energies.shape[0]] = energies
+    total = padded.sum()
+    if not total > 0.0:
+        warnings.warn(
+            f"{where}: the centred data is all zeros (constant joints), so VAF is undefined; R² is NaN",
+            RuntimeWarning,
+            stacklevel=3,
+        )
+        return np.full(n_components, np.nan)
+    return np.minimum(np.cumsum(padded)[:n_components] / total, 1.0)
+
+
+@dataclass(frozen=True, eq=False)
+class SynergyDecomposition:
+    """One decomposition and everything derived from it for k = 1..K.
+
+    Attributes
+    ----------
+    kind : {"spatial", "spatiotemporal"}
+    vaf : ndarray of shape (K,)
+        Cumulative variance accounted for, :math:`\\mathrm{VAF}_k`.
+    energies : ndarray of shape (r,)
+        Squared singular values of the decomposed matrix (descending); their ratios give ``vaf``.
+    synergies : ndarray
+        W. Spatiotemporal: shape (K, n_joints, n_steps), synergy k's waveform per joint (unit norm over
+        all joints and steps). Spatial: shape (K, n_joints), unit-norm joint loadings.
+    activations : ndarray
+        C. Spatiotemporal: shape (n_episodes, K), the amplitude of each synergy per episode
+        (:math:`C = M V_K = U_K\\Sigma_K`). Spatial: shape (n_episodes, n_steps, K), per sample.
+    centred : ndarray of shape (n_episodes, n_steps, n_joints)
+        The data as decomposed: spatiotemporal centred per episode and joint; spatial centred per
+        joint over all samples.
+    """
+
+    kind: Kind
+    vaf: np.ndarray
+    energies: np.ndarray
+    synergies: np.ndarray
+    activations: np.ndarray
+    centred: np.ndarray
+
+    @property
+    def n_components(self) -> int:
+        return int(self.vaf.shape[0])
+
+    def r2(self, definition: Definition = "reference") -> np.ndarray:
+        """R² curve for k = 1..K under ``definition`` (``"reference"`` or ``"vaf"``)."""
+        if definition == "vaf":
+            return self.vaf.copy()
+        if definition == "reference":
+            if self.kind == "spatial":
+                return self.vaf.copy()
+            return 1.0 - np.sqrt(np.maximum(1.0 - self.vaf, 0.0))
+        raise MotorsynergyError(
+            f"unknown R² definition {definition!r}", where="definition", fix=f"use one of {DEFINITIONS}"
+        )
+
+    def area(self, definition: Definition = "reference", rule: AreaRule = "reference") -> float:
+        """Area under :meth:`r2` over k = 1..K (B.7 weights by default)."""
+        return area_under_curve(self.r2(definition), rule)
+
+    def reconstruct(self, k: int) -> np.ndarray:
+        """Rank-k reconstruction of :attr:`centred`, shape (n_episodes, n_steps, n_joints).
+
+        Spatiotemporal: :math:`\\hat M_k = M V_k V_k^\\top`; spatial: :math:`\\hat P_k = P W_k W_k^\\top`.
+        """
+        if not 0 <= k <= self.n_components:
+            raise MotorsynergyError(
+                f"k must lie in 0..{self.n_components}, got {k}",
+                where="reconstruct",
+                fix="ask for at most as many components as were computed",
+            )
+        n, t, d = self.centred.shape
+        if self.kind == "spatiotemporal":
+            m_hat = self.activations[:, :k] @ self.synergies[:k].reshape(k, d * t)  # (n, d*t)
+            return m_hat.reshape(n, d, t).transpose(0, 2, 1)
+        return self.activations[..., :k] @ self.synergies[:k]
+
+
+def spatiotemporal_synergy(
+    x: np.ndarray, n_components: int | None = None, *, where: str = "data"
+) -> SynergyDecomposition:
+    """Spatiotemporal synergies of windowed episodes (B.5) from one SVD.
+
+    Parameters
+    ----------
+    x : ndarray of shape (n_episodes, n_steps, n_joints)
+        Windowed (usually phase-aligned, :func:`~motorsynergy.synergy.preprocess.phase_align`) episodes.
+    n_components : int, optional
+        K, the largest component count; default ``n_episodes - 1`` (the trivial k = N point, R² = 1,
+        is dropped as in the reference, where K = 9 for 10 episodes).
+
+    Notes
+    -----
+    Each episode is centred per joint, :math:`\\tilde x_{l,t,d} = x_{l,t,d} - \\bar x_{l,\\cdot,d}`,
+    and laid out joint-major: :math:`M_{l,\\,dT+t} = \\tilde x_{l,t,d}`, :math:`M \\in \\mathbb R^{N \\times DT}`.
+    Columns (across episodes) are **not** centred (as sklearn's TruncatedSVD). With singular values
+    :math:`\\sigma_i` of M, :math:`\\mathrm{VAF}_k = \\sum_{i\\le k}\\sigma_i^2/\\sum_i\\sigma_i^2`; the
+    reference R² is
+    :math:`1 - \\lVert M - \\hat M_k\\rVert_F / \\lVert M\\rVert_F = 1 - \\sqrt{1-\\mathrm{VAF}_k}`.
+
+    Examples
+    --------
+    >>> t = np.linspace(0, 2 * np.pi, 50, endpoint=False)
+    >>> x = np.stack([a * np.outer(np.sin(t), [1.0, -2.0, 0.5]) for a in (1.0, -0.5, 2.0)])
+    >>> spatiotemporal_synergy(x).vaf.round(12).tolist()  # one waveform, scaled per episode
+    [1.0, 1.0]
+    >>> spatiotemporal_synergy(x).r2("reference").round(12).tolist()
+    [1.0, 1.0]
+    """
+    arr = check_episodes(x, where=where)
+    n, t, d = arr.shape
+    k_max = n - 1 if n_components is None else int(n_components)
+    if n < 2 and n_components is None:
+        raise MotorsynergyError(
+            f"spatiotemporal synergies need at least 2 episodes, got {n}",
+            where=where,
+            fix="collect more episodes, or use the spatial synergy",
+        )
+    if k_max < 1 or k_max > n:
+        raise MotorsynergyError(
+            f"{k_max} spatiotemporal components asked for, but there are {n} episodes (at most {n})",
+            where=where,
+            fix=f"use n_components <= {n} (default n_episodes - 1), or collect more episodes",
+        )
+    centred = center_episodes(arr)
+    m = centred.transpose(0, 2, 1).reshape(n, d * t)  # (episode, joint-major time blocks)
+    u, s, vt = np.linalg.svd(m, full_matrices=False)
+    energies = s**2
+    vaf = _cumulative_vaf(energies, k_max, where)
+    k_svd = min(k_max, vt.shape[0])
+    signs = _flip_signs(vt[:k_svd])
+    v_k = np.zeros((k_max, d * t))
+    v_k[:k_svd] = vt[:k_svd] * signs[:, None]
+    c_k = np.zeros((n, k_max))
+    c_k[:, :k_svd] = u[:, :k_svd] * (s[:k_svd] * signs)[None, :]
+    return SynergyDecomposition(
+        kind="spatiotemporal",
+        vaf=vaf,
+        energies=energies,
+        synergies=v_k.reshape(k_max, d, t),
+        activations=c_k,
+        centred=centred,
+    )
+
+
+def spatial_synergy(
+    x: np.ndarray, n_components: int | None = None, *, where: str = "data"
+) -> SynergyDecomposition:
+    """Spatial synergies of windowed episodes (B.6) from one eigendecomposition.
+
+    Parameters
+    ----------
+    x : ndarray of shape (n_episodes, n_steps, n_joints)
+    n_components : int, optional
+        K; default and maximum ``n_joints`` (R²(D) = 1).
+
+    Notes
+    -----
+    The pooled matrix :math:`P \\in \\mathbb R^{NT\\times D}`, :math:`P_{lT+t,d} = x_{l,t,d} - \\mu_d`
+    (:math:`\\mu_d` the mean over all NT samples), gives :math:`\\mathrm{VAF}_k = \\sum_{i\\le k}\\lambda_i /
+    \\sum_i\\lambda_i` with :math:`\\lambda` the eigenvalues of :math:`P^\\top P` (PCA's cumulative
+    explained-variance ratio, any ddof). The order of samples does not matter, so a phase roll does
+    not change the result.
+
+    Examples
+    --------
+    >>> rng = np.random.default_rng(0)
+    >>> sources = rng.normal(size=(4, 100, 1))
+    >>> x = sources * np.array([1.0, 2.0, -1.0])  # one synergy drives all three joints
+    >>> spatial_synergy(x).vaf.round(12).tolist()
+    [1.0, 1.0, 1.0]
+    """
+    arr = check_episodes(x, where=where)
+    n, t, d = arr.shape
+    k_max = d if n_components is None else int(n_components)
+    if not 1 <= k_max <= d:
+        raise MotorsynergyError(
+            f"{k_max} spatial components asked for, but the data has {d} joints",
+            where=where,
+            fix=f"use n_components in 1..{d}",
+        )
+    pooled = arr.reshape(n * t, d)
+    pooled = pooled - pooled.mean(axis=0)
+    eigvals, eigvecs = np.linalg.eigh(pooled.T @ pooled)  # ascending
+    eigvals = np.maximum(eigvals[::-1], 0.0)
+    w = eigvecs[:, ::-1].T  # (d, d), rows = loadings, descending
+    w = w * _flip_signs(w)[:, None]
+    vaf = _cumulative_vaf(eigvals, k_max, where)
+    w_k = w[:k_max]
+    return SynergyDecomposition(
+        kind="spatial",
+        vaf=vaf,
+        energies=eigvals,
+        synergies=w_k,
+        activations=(pooled @ w_k.T).reshape(n, t, k_max),
+        centred=pooled.reshape(n, t, d),
+    )

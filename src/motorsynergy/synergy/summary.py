@@ -1,0 +1,239 @@
+"""Per-run (spec C.1) and across-run (C.2) summaries of the synergy tables, split by algorithm.
+
+Per run, with SA the spatiotemporal area of checkpoint c = 1..n (training order):
+``FSA = SA_n``, ``DSA = SA_n - SA_1``, ``ASA = max_c SA_c - min_c SA_c``, the final P, PI, E, PP, PPI,
+and the Pearson correlations over checkpoints ``Corr SA_X`` for X in P, PI, E, PP, PPI.
+Across the runs of one agent and algorithm: mean and population std (ddof 0) of those, and Pearson
+correlations across runs between {FSA, DSA, ASA} and {FP, FPI, FE, FPP, FPPI}. Correlations are
+averaged as raw r (no Fisher z), as in the reference. Constant series give NaN correlations.
+"""
+
+from __future__ import annotations
+
+import os
+from collections import defaultdict
+from collections.abc import Sequence
+from pathlib import Path
+
+import numpy as np
+
+from motorsynergy.errors import MotorsynergyError
+from motorsynergy.fileio import read_json
+from motorsynergy.synergy.analysis import SYNERGY_COLUMNS, find_runs, synergy_csv_path
+from motorsynergy.synergy.tables import read_csv, write_csv
+
+__all__ = [
+    "POPULATION_COLUMNS",
+    "RUN_COLUMNS",
+    "pearson",
+    "population_summary",
+    "run_summary",
+    "summarize_experiment",
+]
+
+#: Columns of the per-run table (reference ``<agent>_process_all_surface.csv``).
+RUN_COLUMNS = (
+    "Trials",
+    "Corr SA_P",
+    "Corr SA_PI",
+    "Corr SA_E",
+    "FSA",
+    "DSA",
+    "ASA",
+    "FP",
+    "FPI",
+    "FE",
+    "FPP",
+    "Corr SA_PP",
+    "FPPI",
+    "Corr SA_PPI",
+)
+#: Columns of the across-run table (reference ``<agent>_final_summary.csv``; its ``corr_`` typos kept).
+POPULATION_COLUMNS = (
+    "Algorithms",
+    "corr SA_P mean",
+    "corr SA_P std",
+    "corr SA_PI mean",
+    "corr_SA_PI std",
+    "corr SA_E mean",
+    "corr SA_E std",
+    "FP mean",
+    "FP std",
+    "FPI mean",
+    "FPI std",
+    "FE mean",
+    "FE std",
+    "FSA mean",
+    "FSA std",
+    "DSA mean",
+    "DSA std",
+    "ASA mean",
+    "ASA std",
+    "Corr FSA_FP",
+    "Corr FSA_FPI",
+    "Corr FSA_FE",
+    "Corr DSA_FP",
+    "Corr DSA_FPI",
+    "Corr DSA_FE",
+    "Corr ASA_FP",
+    "Corr ASA_FPI",
+    "Corr ASA_FE",
+    "FPP mean",
+    "FPP std",
+    "corr SA_PP mean",
+    "corr SA_PP std",
+    "Corr FSA_FPP",
+    "Corr DSA_FPP",
+    "Corr ASA_FPP",
+    "FPPI mean",
+    "FPPI std",
+    "corr SA_PPI mean",
+    "corr_SA_PPI std",
+    "Corr FSA_FPPI",
+    "Corr DSA_FPPI",
+    "Corr ASA_FPPI",
+)
+_INDICES = ("P", "PI", "E", "PP", "PPI")
+
+
+def pearson(x: Sequence[float], y: Sequence[float]) -> float:
+    """Pearson r; NaN for fewer than two points or a constant series.
+
+    Examples
+    --------
+    >>> pearson([1, 2, 3], [2, 4, 7])
+    0.9933992677987828
+    >>> pearson([1, 2, 3], [5, 5, 5])
+    nan
+    """
+    a, b = np.asarray(x, dtype=np.float64), np.asarray(y, dtype=np.float64)
+    if a.shape[0] < 2:
+        return float("nan")
+    da, db = a - a.mean(), b - b.mean()
+    denom = np.sqrt((da @ da) * (db @ db))
+    return float(da @ db / denom) if denom > 0 else float("nan")
+
+
+def run_summary(trial: str, table: dict[str, np.ndarray]) -> dict[str, object]:
+    """One row of :data:`RUN_COLUMNS` from a run's columns **in training order** (first to final)."""
+    sa = table["Surface Area"]
+    row: dict[str, object] = {
+        "Trials": trial,
+        "FSA": float(sa[-1]),
+        "DSA": float(sa[-1] - sa[0]),
+        "ASA": float(sa.max() - sa.min()),
+    }
+    for x in _INDICES:
+        row[f"F{x}"] = float(table[x][-1])
+        row[f"Corr SA_{x}"] = pearson(sa, table[x])
+    return row
+
+
+def _mean_std(values: list[float]) -> tuple[float, float]:
+    if not values:
+        return float("nan"), float("nan")
+    arr = np.asarray(values, dtype=np.float64)
+    return float(arr.mean()), float(arr.std())
+
+
+def population_summary(algorithm: str, rows: list[dict[str, object]]) -> dict[str, object]:
+    """One row of :data:`POPULATION_COLUMNS` over the per-run rows of one algorithm (NaN when empty)."""
+    out: dict[str, object] = {"Algorithms": algorithm}
+
+    def col(name: str) -> list[float]:
+        return [float(r[name]) for r in rows]  # type: ignore[arg-type]
+
+    for x in _INDICES:
+        out[f"corr SA_{x} mean"], std = _mean_std(col(f"Corr SA_{x}"))
+        out[f"corr_SA_{x} std" if x in ("PI", "PPI") else f"corr SA_{x} std"] = std
+        out[f"F{x} mean"], out[f"F{x} std"] = _mean_std(col(f"F{x}"))
+    for s in ("FSA", "DSA", "ASA"):
+        out[f"{s} mean"], out[f"{s} std"] = _mean_std(col(s))
+        for x in _INDICES:
+            out[f"Corr {s}_F{x}"] = pearson(col(s), col(f"F{x}"))
+    return out
+
+
+def _read_table(path: Path) -> dict[str, np.ndarray]:
+    rows = read_csv(path, required=SYNERGY_COLUMNS)
+    if not rows:
+        raise MotorsynergyError("the table has no rows", where=str(path), fix="run `motorsynergy analyze` again")
+    rows = rows[::-1]  # file: final -> first; summaries want training order
+    try:
+        return {name: np.array([float(r[name]) for r in rows]) for name in SYNERGY_COLUMNS[1:]}
+    except ValueError as exc:
+        raise MotorsynergyError(f"non-numeric value ({exc})", where=str(path), fix="re-run the analysis") from exc
+
+
+def _algo_label(algo: str) -> str:
+    return algo.upper() if algo.lower() in ("sac", "td3") else algo
+
+
+def summarize_experiment(experiment_dir: str | os.PathLike[str], *, no_div: bool = False) -> Path:
+    """Write the per-run and across-run summaries of every analysed run of an experiment.
+
+    Files (``_no_div`` variants with ``no_div=True``), per env id ``<experiment>/summary/<env-id>/``:
+    ``process_all_surface.csv`` (:data:`RUN_COLUMNS`, SAC rows first, then TD3, then other algorithms)
+    and ``final_summary.csv`` (:data:`POPULATION_COLUMNS`, rows ``SAC``, ``TD3`` -- NaN when there are no
+    runs -- then others). Across env ids: ``<experiment>/summary.csv`` (column ``Agent`` + the
+    across-run columns) and the tidy ``<experiment>/summary_long.csv`` (env_id, algorithm, trial,
+    level, metric, value). Returns the path of ``summary.csv``.
+    """
+    root = Path(experiment_dir)
+    runs = find_runs(root)
+    by_env: dict[str, dict[str, list[dict[str, object]]]] = defaultdict(lambda: defaultdict(list))
+    for run in runs:
+        table_path = synergy_csv_path(run, no_div=no_div)
+        if not table_path.is_file():
+            continue
+        meta = read_json(run / "run.json")
+        trial = str(meta.get("legacy_name") or f"{meta['env_id']}_{meta['algo']}_seed-{meta['seed']}")
+        trial += "_no_div" if no_div else ""
+        by_env[str(meta["env_id"])][_algo_label(str(meta["algo"]))].append(
+            run_summary(trial, _read_table(table_path))
+        )
+    if not by_env:
+        raise MotorsynergyError(
+            f"no analysed runs ({synergy_csv_path('', no_div=no_div).name} missing everywhere)",
+            where=str(root),
+            fix=f"run `motorsynergy analyze {root}{' --no-div' if no_div else ''}` first",
+        )
+    suffix = "_no_div" if no_div else ""
+    summary_rows, long_rows = [], []
+    for env_id, groups in sorted(by_env.items()):
+        algos = ["SAC", "TD3", *sorted(set(groups) - {"SAC", "TD3"})]
+        run_rows = [r for a in algos for r in groups.get(a, [])]
+        population = [population_summary(a, groups.get(a, [])) for a in algos]
+        folder = root / "summary" / env_id
+        write_csv(folder / f"process_all_surface{suffix}.csv", RUN_COLUMNS, run_rows)
+        write_csv(folder / f"final_summary{suffix}.csv", POPULATION_COLUMNS, population)
+        summary_rows += [{"Agent": env_id, **row} for row in population]
+        for a in algos:
+            for r in groups.get(a, []):
+                long_rows += [
+                    {
+                        "env_id": env_id,
+                        "algorithm": a,
+                        "trial": r["Trials"],
+                        "level": "run",
+                        "metric": k,
+                        "value": r[k],
+                    }
+                    for k in RUN_COLUMNS[1:]
+                ]
+        for row in population:
+            long_rows += [
+                {
+                    "env_id": env_id,
+                    "algorithm": row["Algorithms"],
+                    "trial": "",
+                    "level": "population",
+                    "metric": k,
+                    "value": row[k],
+                }
+                for k in POPULATION_COLUMNS[1:]
+            ]
+    write_csv(
+        root / f"summary_long{suffix}.csv", ("env_id", "algorithm", "trial", "level", "metric", "value"), long_rows
+    )
+    return write_csv(root / f"summary{suffix}.csv", ("Agent", *POPULATION_COLUMNS), summary_rows)
