@@ -12,9 +12,10 @@ from __future__ import annotations
 
 import os
 import re
+from collections.abc import Mapping
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Literal
+from typing import Any, Literal
 
 import numpy as np
 
@@ -201,6 +202,7 @@ def analyze_run(
     *,
     no_div: bool = False,
     initial_length: int | None = None,
+    overrides: Mapping[str, Any] | None = None,
 ) -> Path:
     """Analyse every ``rollouts/<epoch>.npz`` of a run and write ``synergy.csv`` (+ ``synergy_long.csv``).
 
@@ -214,6 +216,8 @@ def analyze_run(
         Remove divergent checkpoints (B.9) and write ``synergy_no_div.csv`` instead.
     initial_length : int, optional
         Window length carried into the first checkpoint with m <= 300 (default ``settings.initial_length``).
+    overrides : mapping, optional
+        Fields of :class:`AnalysisSettings` to change for this analysis (e.g. ``{"start": 250}``).
 
     Returns
     -------
@@ -233,6 +237,8 @@ def analyze_run(
                 fix='add it (e.g. "HC"), or pass settings explicitly',
             )
         settings = analysis_settings(str(agent))
+    if overrides:
+        settings = settings.replace(**overrides)
     files = _rollout_files(run)
     if not files:
         raise MotorsynergyError(
@@ -311,6 +317,7 @@ def analyze_experiment(
     *,
     no_div: bool = False,
     initial_length: int | None = None,
+    overrides: Mapping[str, Any] | None = None,
 ) -> list[Path]:
     """:func:`analyze_run` on every run of an experiment; returns the written tables.
 
@@ -325,4 +332,7 @@ def analyze_experiment(
             where=str(experiment_dir),
             fix="pass an experiment folder, e.g. results/legacy",
         )
-    return [analyze_run(run, settings, no_div=no_div, initial_length=initial_length) for run in runs]
+    return [
+        analyze_run(run, settings, no_div=no_div, initial_length=initial_length, overrides=overrides)
+        for run in runs
+    ]

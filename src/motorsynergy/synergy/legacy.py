@@ -165,6 +165,8 @@ def find_trajectory_folder(folder: str | os.PathLike[str]) -> Path:
 
 def _episodes(value: Any, path: Path, what: str) -> tuple[np.ndarray, np.ndarray]:
     """A (N, L, K) float array or a ragged (N,) object array -> (padded (N, Lmax, K) with NaN, lengths)."""
+    if isinstance(value, np.ndarray) and value.dtype == object and value.shape == ():
+        value = value.item()  # np.save of a non-array object (e.g. a dict) gives a 0-d object array
     if not isinstance(value, np.ndarray):
         raise MotorsynergyError(
             f"expected {what} (an array of episodes), found a {type(value).__name__}",

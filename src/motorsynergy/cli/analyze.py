@@ -1,0 +1,56 @@
+"""``motorsynergy analyze RUN|EXPERIMENT``: synergy.csv per run (the reference *_all_surface.csv)."""
+
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+from typing import Any
+
+__all__ = ["register"]
+
+
+def register(subparsers: argparse._SubParsersAction) -> None:
+    parser = subparsers.add_parser(
+        "analyze",
+        help="spatial and spatiotemporal synergy of every checkpoint of a run or experiment",
+        description="Write <run>/synergy.csv (columns Checkpoint, Surface Area, P, PI, E, PP, PPI, Spatial area; "
+        "rows from the final checkpoint to the first) and <run>/synergy_long.csv. Settings come from "
+        "run.json's analysis_agent; the options below override them.",
+    )
+    parser.add_argument("path", help="a run folder (with run.json) or an experiment folder")
+    parser.add_argument("--no-div", action="store_true", help="remove divergent checkpoints (B.9)")
+    parser.add_argument("--agent", default=None, help="settings of this agent instead of run.json's")
+    parser.add_argument("--start", type=int, default=None, help="window start t_s")
+    parser.add_argument(
+        "--length", type=int, default=None, help="fixed window length (switches to a fixed window)"
+    )
+    parser.add_argument("--desired-dist", type=float, default=None, help="distance d* of the distance window")
+    parser.add_argument("--x-speed-index", type=int, default=None, help="observation index of the x velocity")
+    parser.add_argument("--n-episodes", type=int, default=None, help="episodes analysed per checkpoint")
+    parser.add_argument("--initial-length", type=int, default=None, help="window length carried in at first")
+    parser.set_defaults(func=_run)
+
+
+def _run(args: argparse.Namespace) -> int:
+    from motorsynergy.synergy.analysis import analyze_experiment, analyze_run
+    from motorsynergy.synergy.settings import analysis_settings
+
+    overrides: dict[str, Any] = {}
+    for name in ("start", "desired_dist", "x_speed_index", "n_episodes"):
+        if getattr(args, name) is not None:
+            overrides[name] = getattr(args, name)
+    if args.length is not None:
+        overrides.update(window="fixed", length=args.length)
+    settings = analysis_settings(args.agent) if args.agent else None
+    kwargs: dict[str, Any] = {
+        "no_div": args.no_div,
+        "initial_length": args.initial_length,
+        "overrides": overrides or None,
+    }
+    if (Path(args.path) / "run.json").is_file():
+        paths = [analyze_run(args.path, settings, **kwargs)]
+    else:
+        paths = analyze_experiment(args.path, settings, **kwargs)
+    for path in paths:
+        print(path)
+    return 0

@@ -1,0 +1,26 @@
+"""``motorsynergy summarize EXPERIMENT``: per-run and across-run synergy summaries (reference C.1, C.2)."""
+
+from __future__ import annotations
+
+import argparse
+
+__all__ = ["register"]
+
+
+def register(subparsers: argparse._SubParsersAction) -> None:
+    parser = subparsers.add_parser(
+        "summarize",
+        help="FSA/DSA/ASA and correlations per run and across runs, split by algorithm",
+        description="Read every <run>/synergy.csv of an experiment and write summary/<env-id>/"
+        "{process_all_surface,final_summary}.csv, summary.csv and summary_long.csv.",
+    )
+    parser.add_argument("experiment", help="experiment folder (results/<experiment>)")
+    parser.add_argument("--no-div", action="store_true", help="summarise the synergy_no_div.csv tables")
+    parser.set_defaults(func=_run)
+
+
+def _run(args: argparse.Namespace) -> int:
+    from motorsynergy.synergy.summary import summarize_experiment
+
+    print(summarize_experiment(args.experiment, no_div=args.no_div))
+    return 0

@@ -1,0 +1,160 @@
+"""The synergy tool for any data: load an (episodes, time, channels) recording, decompose, tabulate.
+
+Works on EMG, motion capture or action data with no training. Accepted files:
+
+* ``.npy`` -- a numeric array (n_episodes, n_steps, n_channels), or (n_steps, n_channels) for a single
+  episode; read with ``allow_pickle=False``.
+* ``.npz`` -- a motorsynergy rollout file (``applied_actions``/``actions`` + ``lengths``; unequal
+  episodes are end-aligned to the shortest, B.2), or an archive holding one array (or pick one with ``key``).
+* ``.csv`` -- one row per sample, one column per channel, optional header; a column named ``episode``
+  splits the rows into episodes (unequal ones are end-aligned); columns named ``time``, ``t``, ``step``
+  or ``frame`` are ignored.
+"""
+
+from __future__ import annotations
+
+import csv
+import os
+from pathlib import Path
+from typing import Literal
+
+import numpy as np
+
+from motorsynergy.errors import MotorsynergyError
+from motorsynergy.fileio import load_npz
+from motorsynergy.synergy.analysis import analyze_array
+from motorsynergy.synergy.decompose import Definition, SynergyDecomposition
+from motorsynergy.synergy.preprocess import end_align
+from motorsynergy.synergy.safe_npy import read_npy
+from motorsynergy.synergy.tables import write_csv
+
+__all__ = ["TOOL_COLUMNS", "load_episodes", "synergy_of_file", "tool_rows"]
+
+_IGNORED_CSV_COLUMNS = {"time", "t", "step", "frame"}
+#: Columns of the tool's CSV: one row per k, then a row ``k = "area"``.
+TOOL_COLUMNS = ("k", "r2", "vaf", "r2_reference")
+
+
+def _as_episodes(arr: np.ndarray, where: str) -> np.ndarray:
+    if arr.ndim == 2:
+        return arr[None]
+    if arr.ndim != 3:
+        raise MotorsynergyError(
+            f"data must be (n_episodes, n_steps, n_channels) or (n_steps, n_channels), got shape {arr.shape}",
+            where=where,
+            fix="reshape the array to (episodes, steps, channels)",
+        )
+    return arr
+
+
+def _ragged(episodes: list[np.ndarray]) -> np.ndarray:
+    lengths = np.array([e.shape[0] for e in episodes])
+    padded = np.full((len(episodes), int(lengths.max()), episodes[0].shape[1]), np.nan)
+    for i, e in enumerate(episodes):
+        padded[i, : e.shape[0]] = e
+    return end_align(padded, lengths)
+
+
+def _load_csv(path: Path) -> np.ndarray:
+    with path.open(newline="", encoding="utf-8", errors="strict") as handle:
+        try:
+            rows = [r for r in csv.reader(handle) if r and any(c.strip() for c in r)]
+        except (UnicodeDecodeError, csv.Error) as exc:
+            raise MotorsynergyError(
+                f"not a text CSV file ({exc})", where=str(path), fix="export the data as comma-separated text"
+            ) from exc
+    if not rows:
+        raise MotorsynergyError("the CSV file is empty", where=str(path), fix="add one row per sample")
+
+    def numeric(row: list[str]) -> bool:
+        try:
+            [float(c) for c in row]
+            return True
+        except ValueError:
+            return False
+
+    header = None if numeric(rows[0]) else [c.strip().lower() for c in rows[0]]
+    body = rows if header is None else rows[1:]
+    width = len(rows[0])
+    values = []
+    for line, row in enumerate(body, start=1 if header is None else 2):
+        if len(row) != width:
+            raise MotorsynergyError(
+                f"line {line} has {len(row)} fields, expected {width}", where=str(path), fix="fix the CSV"
+            )
+        try:
+            values.append([float(c) for c in row])
+        except ValueError as exc:
+            raise MotorsynergyError(
+                f"line {line} is not numeric ({exc})", where=str(path), fix="remove text other than the header"
+            ) from exc
+    table = np.array(values, dtype=np.float64).reshape(len(values), width)
+    names = header or [str(i) for i in range(width)]
+    channels = [i for i, n in enumerate(names) if n not in _IGNORED_CSV_COLUMNS and n != "episode"]
+    if not channels or table.shape[0] == 0:
+        raise MotorsynergyError("the CSV has no data channels or no rows", where=str(path))
+    if "episode" not in names:
+        return table[None, :, channels]
+    ep = table[:, names.index("episode")]
+    episodes = [table[ep == e][:, channels] for e in dict.fromkeys(ep.tolist())]
+    return _ragged(episodes) if len({e.shape[0] for e in episodes}) > 1 else np.stack(episodes)
+
+
+def load_episodes(path: str | os.PathLike[str], *, key: str | None = None) -> np.ndarray:
+    """Load a recording as a float array (n_episodes, n_steps, n_channels); see the module docstring."""
+    path = Path(path)
+    where = str(path)
+    suffix = path.suffix.lower()
+    if suffix == ".npy":
+        return _as_episodes(np.asarray(read_npy(path, allow_objects=False), dtype=np.float64), where)
+    if suffix == ".npz":
+        arrays = load_npz(path)
+        if key is not None:
+            if key not in arrays:
+                raise MotorsynergyError(f"no array {key!r}; found {sorted(arrays)}", where=where, fix="pick one")
+            return _as_episodes(arrays[key].astype(np.float64), where)
+        if "actions" in arrays and "lengths" in arrays:  # a motorsynergy rollout file
+            data = arrays.get("applied_actions", arrays["actions"]).astype(np.float64)
+            data = _as_episodes(data, where)
+            return end_align(data, arrays["lengths"])
+        if len(arrays) != 1:
+            raise MotorsynergyError(
+                f"the archive holds {sorted(arrays)}; which one is the data?", where=where, fix="pass --key NAME"
+            )
+        return _as_episodes(next(iter(arrays.values())).astype(np.float64), where)
+    if suffix == ".csv":
+        return _load_csv(path)
+    raise MotorsynergyError(
+        f"unsupported file type {path.suffix!r}", where=where, fix="use a .npy, .npz or .csv file"
+    )
+
+
+def tool_rows(dec: SynergyDecomposition, definition: Definition) -> list[dict[str, object]]:
+    """Rows of :data:`TOOL_COLUMNS`: R² (``definition``), VAF and the reference R² per k, then the areas."""
+    r2, vaf, ref = dec.r2(definition), dec.r2("vaf"), dec.r2("reference")
+    rows: list[dict[str, object]] = [
+        {"k": k, "r2": float(a), "vaf": float(b), "r2_reference": float(c)}
+        for k, (a, b, c) in enumerate(zip(r2, vaf, ref, strict=True), start=1)
+    ]
+    rows.append(
+        {"k": "area", "r2": dec.area(definition), "vaf": dec.area("vaf"), "r2_reference": dec.area("reference")}
+    )
+    return rows
+
+
+def synergy_of_file(
+    path: str | os.PathLike[str],
+    kind: Literal["spatial", "spatiotemporal"],
+    *,
+    start: int = 0,
+    length: int | None = None,
+    align_joint: int | None = None,
+    definition: Definition = "reference",
+    out: str | os.PathLike[str] | None = None,
+    key: str | None = None,
+) -> tuple[SynergyDecomposition, Path]:
+    """Load ``path``, decompose its window and write the R² table (default ``<file>.<kind>.synergy.csv``)."""
+    data = load_episodes(path, key=key)
+    dec = analyze_array(data, kind, start=start, length=length, align_joint=align_joint, where=str(path))
+    target = Path(out) if out is not None else Path(path).with_suffix(f".{kind}.synergy.csv")
+    return dec, write_csv(target, TOOL_COLUMNS, tool_rows(dec, definition))
