@@ -84,8 +84,13 @@ HC = {"D": 6, "obs": 17, "speed": 8, "start": 200, "dist": 500.0, "fixed": None}
 VA = {"D": 2, "obs": 8, "speed": None, "start": 300, "dist": None, "fixed": 400}
 ragged = [1000, 990, 995, 1000, 999, 998, 1000, 1000, 997, 996]
 DATASET = [
-    ("HC_E0", "r1", HC, {100: [1000] * 10, 200: [5, *[900] * 9], 300: [600, *[650] * 9],
-                         400: [250, *[280] * 9], 500: [1000] * 10}, True),
+    (
+        "HC_E0",
+        "r1",
+        HC,
+        {100: [1000] * 10, 200: [5, *[900] * 9], 300: [600, *[650] * 9], 400: [250, *[280] * 9], 500: [1000] * 10},
+        True,
+    ),
     ("HC_E0_TD3", "v3r1", HC, {100: [1000] * 10, 200: ragged, 300: [1000] * 10}, False),
     ("VA_E0", "r2", VA, {1: [1000] * 10, 2: [500, *[520] * 9], 3: [1000] * 10}, True),
 ]
@@ -100,8 +105,9 @@ def write_reference_dataset(tmp_path: Path):
     for base, trial, agent, checkpoints, pure in DATASET:
         for c, lengths in checkpoints.items():
             name = f"{base}_C{c}_{trial}"
-            data[name] = write_reference_checkpoint(root, name, lengths, agent["D"], agent["obs"], agent["speed"],
-                                                    rng, pure)
+            data[name] = write_reference_checkpoint(
+                root, name, lengths, agent["D"], agent["obs"], agent["speed"], rng, pure
+            )
     return root, data
 
 
@@ -139,8 +145,8 @@ def reference_rows(names_desc, data, agent, initial_length=50):
         lengths = [len(a) for a in acts]
         if len(set(lengths)) > 1:
             m = min(lengths)
-            X = [np.array(a[len(a) - m:]) for a in acts]
-            S = [np.array(s[len(s) - m:]) for s in states]
+            X = [np.array(a[len(a) - m :]) for a in acts]
+            S = [np.array(s[len(s) - m :]) for s in states]
         else:
             m = 1000
             X, S = [np.array(a) for a in acts], [np.array(s) for s in states]
@@ -167,7 +173,7 @@ def reference_rows(names_desc, data, agent, initial_length=50):
         else:
             a, T, k_st = 0, m, min(9, m)
         desired_length = T
-        windows = [x[a:a + T] for x in X]
+        windows = [x[a : a + T] for x in X]
         D = windows[0].shape[1]
         # B.4 roll + B.5 spatiotemporal
         M = np.zeros((len(windows), D * T))
@@ -195,9 +201,18 @@ def reference_rows(names_desc, data, agent, initial_length=50):
         p = float(dicts["reward"]["ori-return-average"])
         e = float(dicts["reward"]["total-energy-average"])
         pp = float(dicts["pure"]["pure-return-average"]) if "pure" in dicts else 0.0
-        rows.append({"Checkpoint": "C" + name.split("_C")[1].split("_")[0], "Surface Area": simps_avg(r2_st),
-                     "P": p, "PI": p / e, "E": e, "PP": pp, "PPI": pp / e if "pure" in dicts else 0.0,
-                     "Spatial area": simps_avg(r2_sp)})
+        rows.append(
+            {
+                "Checkpoint": "C" + name.split("_C")[1].split("_")[0],
+                "Surface Area": simps_avg(r2_st),
+                "P": p,
+                "PI": p / e,
+                "E": e,
+                "PP": pp,
+                "PPI": pp / e if "pure" in dicts else 0.0,
+                "Spatial area": simps_avg(r2_sp),
+            }
+        )
     return rows
 
 
@@ -219,9 +234,17 @@ def test_import_writes_run_folders(imported):
     tmp, _, data, runs = imported
     exp = tmp / "results" / "legacy"
     assert sorted(p.relative_to(exp).as_posix() for p in runs) == [
-        "HalfCheetah-Energy0-v0/sac/seed-r1", "HalfCheetah-Energy0-v0/td3/seed-v3r1", "VA-Energy0-v0/sac/seed-r2"]
+        "HalfCheetah-Energy0-v0/sac/seed-r1",
+        "HalfCheetah-Energy0-v0/td3/seed-v3r1",
+        "VA-Energy0-v0/sac/seed-r2",
+    ]
     meta = read_json(exp / "HalfCheetah-Energy0-v0/td3/seed-v3r1/run.json")
-    assert (meta["status"], meta["analysis_agent"], meta["seed"], meta["algo"]) == ("imported", "HC", "v3r1", "td3")
+    assert (meta["status"], meta["analysis_agent"], meta["seed"], meta["algo"]) == (
+        "imported",
+        "HC",
+        "v3r1",
+        "td3",
+    )
     assert meta["legacy_name"] == "HC_E0_TD3_v3r1"
     ro = load_rollouts(exp / "HalfCheetah-Energy0-v0/sac/seed-r1/rollouts/000200.npz")
     acts, states, dicts = data["HC_E0_C200_r1"]
@@ -380,11 +403,17 @@ def test_bad_names_and_unknown_tags(tmp_path):
         parse_legacy_name("HC_C100")
     with pytest.raises(MotorsynergyError, match="unknown energy tag 'Q9'"):
         parse_legacy_name("HC_Q9_C100_r1")
-    cases = {"HCheavy_E0_C100_r1": "HalfCheetahHeavy-Energy0-v0", "HCsquat4dof_Ealt_C120_r1":
-             "HalfCheetahSquat4dof-EnergyAlt-v0", "HC3doff_E1_C100_r1": "HalfCheetah3doff-EnergyOne-v0",
-             "HC_E0_TD3v9_C100_r1": "HalfCheetah-Energy0-v9", "FC_sLT_C100_r1": "FullCheetah-SymlossT-v0",
-             "RealArm7dof_E0v5_C90_r1": "RealArm7dof-Energy0-v5", "VA6dof_E0_C390_r5": "VA6dof-Energy0-v0",
-             "FCheavy_minSG_C20_r1": "FullCheetahHeavy-MinSpringG-v0", "AntRun_Ep5_C15_r3": "AntRun-EnergyPoint5-v0"}
+    cases = {
+        "HCheavy_E0_C100_r1": "HalfCheetahHeavy-Energy0-v0",
+        "HCsquat4dof_Ealt_C120_r1": "HalfCheetahSquat4dof-EnergyAlt-v0",
+        "HC3doff_E1_C100_r1": "HalfCheetah3doff-EnergyOne-v0",
+        "HC_E0_TD3v9_C100_r1": "HalfCheetah-Energy0-v9",
+        "FC_sLT_C100_r1": "FullCheetah-SymlossT-v0",
+        "RealArm7dof_E0v5_C90_r1": "RealArm7dof-Energy0-v5",
+        "VA6dof_E0_C390_r5": "VA6dof-Energy0-v0",
+        "FCheavy_minSG_C20_r1": "FullCheetahHeavy-MinSpringG-v0",
+        "AntRun_Ep5_C15_r3": "AntRun-EnergyPoint5-v0",
+    }
     for name, env_id in cases.items():
         assert parse_legacy_name(name).env_id == env_id
 

@@ -15,6 +15,7 @@ from __future__ import annotations
 
 import csv
 import os
+import zipfile
 from pathlib import Path
 from typing import Literal
 
@@ -108,6 +109,10 @@ def load_episodes(path: str | os.PathLike[str], *, key: str | None = None) -> np
     if suffix == ".npy":
         return _as_episodes(np.asarray(read_npy(path, allow_objects=False), dtype=np.float64), where)
     if suffix == ".npz":
+        if path.is_file() and not zipfile.is_zipfile(path):
+            raise MotorsynergyError(
+                "not a .npz file (not a zip archive)", where=where, fix="save the data with numpy.savez"
+            )
         arrays = load_npz(path)
         if key is not None:
             if key not in arrays:
