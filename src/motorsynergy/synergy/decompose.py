@@ -26,7 +26,7 @@ import numpy as np
 
 from motorsynergy.errors import MotorsynergyError
 from motorsynergy.synergy.area import AreaRule, area_under_curve
-from motorsynergy.synergy.preprocess import center_episodes, check_episodes
+from motorsynergy.synergy.preprocess import check_episodes
 
 __all__ = ["DEFINITIONS", "SynergyDecomposition", "spatial_synergy", "spatiotemporal_synergy"]
 
@@ -43,12 +43,39 @@ def _flip_signs(vectors: np.ndarray) -> np.ndarray:
     return signs
 
 
-def _cumulative_vaf(energies: np.ndarray, n_components: int, where: str) -> np.ndarray:
+def _svd_wide(m: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Thin SVD of a wide matrix (n rows <= n columns) through its n x n Gram matrix.
+
+    ``G = M M^T = U Λ U^T`` (eigh), then ``B = U^T M``: its rows are ``σ_i v_i^T``, so
+    ``σ_i = ||B_i||`` and ``v_i = B_i / σ_i``. Taking σ from the projected rows (not from Λ) keeps
+    small singular values accurate: an eigenvector error of order ε mixes in only ε·σ_1 per row,
+    which changes σ_i² by ε²σ_1². Five to ten times faster than LAPACK's SVD for 10 x 12000.
+    Tall matrices go to :func:`numpy.linalg.svd`.
+    """
+    n, cols = m.shape
+    if n > cols:
+        return np.linalg.svd(m, full_matrices=False)
+    _, u = np.linalg.eigh(m @ m.T)
+    u = u[:, ::-1]
+    b = u.T @ m  # (n, cols), rows sigma_i v_i
+    s = np.sqrt(np.einsum("ij,ij->i", b, b))
+    order = np.argsort(-s, kind="stable")
+    u, b, s = u[:, order], b[order], s[order]
+    vt = np.divide(b, s[:, None], out=np.zeros_like(b), where=s[:, None] > 0)
+    return u, s, vt
+
+
+def _scale(arr: np.ndarray) -> float:
+    """Rounding floor of the total centred energy: ``size * (64 eps max|x|)²``; below it the data is constant."""
+    return float(arr.size * (64.0 * np.finfo(np.float64).eps * np.abs(arr).max()) ** 2)
+
+
+def _cumulative_vaf(energies: np.ndarray, n_components: int, where: str, floor: float) -> np.ndarray:
     """VAF_k for k = 1..n_components from the per-component energies (sigma² or eigenvalues), descending."""
     padded = np.zeros(max(n_components, energies.shape[0]))
     padded[: energies.shape[0]] = energies
     total = padded.sum()
-    if not total > 0.0:
+    if not total > floor:
         warnings.warn(
             f"{where}: the centred data is all zeros (constant joints), so VAF is undefined; R² is NaN",
             RuntimeWarning,
@@ -120,8 +147,8 @@ class SynergyDecomposition:
             )
         n, t, d = self.centred.shape
         if self.kind == "spatiotemporal":
-            m_hat = self.activations[:, :k] @ self.synergies[:k].reshape(k, d * t)  # (n, d*t)
-            return m_hat.reshape(n, d, t).transpose(0, 2, 1)
+            time_major = self.synergies[:k].transpose(0, 2, 1).reshape(k, t * d)
+            return (self.activations[:, :k] @ time_major).reshape(n, t, d)
         return self.activations[..., :k] @ self.synergies[:k]
 
 
@@ -171,14 +198,16 @@ def spatiotemporal_synergy(
             where=where,
             fix=f"use n_components <= {n} (default n_episodes - 1), or collect more episodes",
         )
-    centred = center_episodes(arr)
-    m = centred.transpose(0, 2, 1).reshape(n, d * t)  # (episode, joint-major time blocks)
-    u, s, vt = np.linalg.svd(m, full_matrices=False)
+    # Per-episode, per-joint centring; the time mean as a batched BLAS product (faster than .mean(axis=1)).
+    centred = arr - np.full((1, t), 1.0 / t) @ arr
+    # M's columns in memory order (time-major, t*D + d). A column permutation changes neither the singular
+    # values nor U; the joint-major V of B.5 is the same numbers reordered, exposed as a view below.
+    u, s, vt = _svd_wide(centred.reshape(n, t * d))
     energies = s**2
-    vaf = _cumulative_vaf(energies, k_max, where)
+    vaf = _cumulative_vaf(energies, k_max, where, _scale(arr))
     k_svd = min(k_max, vt.shape[0])
     signs = _flip_signs(vt[:k_svd])
-    v_k = np.zeros((k_max, d * t))
+    v_k = np.zeros((k_max, t * d))
     v_k[:k_svd] = vt[:k_svd] * signs[:, None]
     c_k = np.zeros((n, k_max))
     c_k[:, :k_svd] = u[:, :k_svd] * (s[:k_svd] * signs)[None, :]
@@ -186,7 +215,7 @@ def spatiotemporal_synergy(
         kind="spatiotemporal",
         vaf=vaf,
         energies=energies,
-        synergies=v_k.reshape(k_max, d, t),
+        synergies=v_k.reshape(k_max, t, d).transpose(0, 2, 1),  # (K, D, T) view of the time-major rows
         activations=c_k,
         centred=centred,
     )
@@ -229,12 +258,12 @@ def spatial_synergy(
             fix=f"use n_components in 1..{d}",
         )
     pooled = arr.reshape(n * t, d)
-    pooled = pooled - pooled.mean(axis=0)
+    pooled = pooled - np.full(n * t, 1.0 / (n * t)) @ pooled  # per-joint mean (BLAS: faster than .mean(0))
     eigvals, eigvecs = np.linalg.eigh(pooled.T @ pooled)  # ascending
     eigvals = np.maximum(eigvals[::-1], 0.0)
     w = eigvecs[:, ::-1].T  # (d, d), rows = loadings, descending
     w = w * _flip_signs(w)[:, None]
-    vaf = _cumulative_vaf(eigvals, k_max, where)
+    vaf = _cumulative_vaf(eigvals, k_max, where, _scale(arr))
     w_k = w[:k_max]
     return SynergyDecomposition(
         kind="spatial",

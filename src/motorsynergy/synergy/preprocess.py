@@ -47,7 +47,7 @@ def check_episodes(x: np.ndarray, *, where: str = "data", name: str = "actions")
     if 0 in arr.shape:
         raise MotorsynergyError(f"{name} is empty: shape {arr.shape}", where=where, fix="pass at least one sample")
     arr = arr.astype(np.float64, copy=False)
-    if not np.isfinite(arr).all():
+    if not np.isfinite(np.sum(arr)) and not np.isfinite(arr).all():  # fast path: a finite sum
         bad = np.argwhere(~np.isfinite(arr))[0]
         raise MotorsynergyError(
             f"{name} holds {int((~np.isfinite(arr)).sum())} NaN/inf values (first at episode {bad[0]}, "
@@ -171,8 +171,11 @@ def phase_align(x: np.ndarray, joint: int) -> np.ndarray:
         )
     n_steps = x.shape[1]
     tau = np.argmax(x[:, :, joint], axis=1)  # (n_episodes,)
-    steps = (np.arange(n_steps)[None, :] + tau[:, None]) % n_steps
-    return np.take_along_axis(x, steps[:, :, None], axis=1)
+    out = np.empty_like(x)
+    for episode, shift in enumerate(tau.tolist()):  # two slice copies per episode: faster than a gather
+        out[episode, : n_steps - shift] = x[episode, shift:]
+        out[episode, n_steps - shift :] = x[episode, :shift]
+    return out
 
 
 def center_episodes(x: np.ndarray) -> np.ndarray:
