@@ -104,7 +104,8 @@ def main() -> None:
     t_naive = best_of(lambda: naive(data, full), max(1, args.repeats // 2))
     t_fc = best_of(lambda: ours(data, fc), args.repeats)
     print(
-        f"data: {N_CHECKPOINTS} checkpoints x {N_EPISODES} episodes x {N_STEPS} steps x {N_JOINTS} joints, 1 thread"
+        f"data: {N_CHECKPOINTS} checkpoints x {N_EPISODES} episodes x {N_STEPS} steps x {N_JOINTS} joints, "
+        "1 thread"
     )
     print(f"ours,  full 1000-step window, both synergy types: {t_ours:.4f} s  (target <= 0.5 s)")
     print(f"naive, refit per k (9 + 12 SVDs per checkpoint):  {t_naive:.4f} s")
