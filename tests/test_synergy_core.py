@@ -159,7 +159,7 @@ def test_two_spatiotemporal_synergies_in_six_joints():
     f2 = np.outer(np.cos(3 * t), RNG.normal(size=6))
     x = np.stack([a * f1 + b * f2 for a, b in RNG.normal(size=(10, 2))])
     dec = spatiotemporal_synergy(x)
-    assert dec.vaf[1] == pytest.approx(1.0, abs=1e-12) and dec.r2()[1] == pytest.approx(1.0, abs=1e-6)
+    assert dec.vaf[1] == pytest.approx(1.0, abs=1e-12) and dec.r2()[1] == pytest.approx(1.0, abs=1e-12)
     assert dec.vaf[0] < 0.99 and dec.r2()[0] < dec.vaf[0]  # 1 - sqrt(1 - v) < v
     assert dec.area() == pytest.approx(reference_simpson_weights(9) @ dec.r2("reference"))
 
