@@ -4,12 +4,14 @@ from __future__ import annotations
 
 import csv
 import pickle
+import re
 
 import numpy as np
 import pytest
 
+from motorsynergy import MotorsynergyError
 from motorsynergy.cli import main
-from motorsynergy.rundata import Rollouts, save_rollouts
+from motorsynergy.rundata import Rollouts, load_rollouts, save_rollouts
 from motorsynergy.synergy import analyze_array, spatial_synergy, spatiotemporal_synergy
 from motorsynergy.synergy.preprocess import phase_align
 
@@ -94,5 +96,75 @@ def test_bad_files_exit_2_with_file_problem_fix(tmp_path, capsys, name, writer, 
     assert main(["synergy", str(path), "--type", "spatiotemporal", *args]) == 2
     err = capsys.readouterr().err
     assert str(path) in err and "fix:" in err
-    assert __import__("re").search(message, err), err
+    assert re.search(message, err), err
     assert not list(tmp_path.glob("*.synergy.csv"))  # nothing written
+
+
+def _native_run(tmp_path, p_values, with_stats=True):
+    """A run folder as the rollouts layer writes it: run.json + rollouts/<epoch>.npz with stats."""
+    from motorsynergy.fileio import atomic_write_json
+    from motorsynergy.rundata import rollout_path, run_dir
+
+    run = run_dir(tmp_path, "exp", "VA-Energy0-v0", "sac", 0)
+    atomic_write_json(
+        run / "run.json",
+        {
+            "env_id": "VA-Energy0-v0",
+            "env_kwargs": {},
+            "algo": "sac",
+            "seed": 0,
+            "analysis_agent": "VA",
+            "status": "complete",
+        },
+    )
+    rng = np.random.default_rng(0)
+    for epoch, p in enumerate(p_values, start=1):
+        stats = (
+            {
+                "ori_return_mean": p,
+                "ori_return_std": 1.0,
+                "energy_mean": 2.0,
+                "energy_std": 0.1,
+                "pure_return_mean": p / 2,
+                "pure_return_std": 0.0,
+            }
+            if with_stats
+            else {}
+        )
+        ro = Rollouts(
+            actions=rng.uniform(-1, 1, (10, 30, 2)),
+            observations=rng.normal(size=(10, 30, 8)),
+            lengths=np.full(10, 30),
+            epoch=epoch,
+            stats=stats,
+        )
+        save_rollouts(rollout_path(run, epoch), ro)
+    return run
+
+
+def test_analyze_run_divergence_removal_and_overrides(tmp_path):
+    from motorsynergy.synergy import analyze_run
+
+    p = [10.0, 11, 12, 13, 14, 15, 16, 60, 18, 19]  # index 7 jumps > 40 % from both neighbours
+    run = _native_run(tmp_path, p)
+    with pytest.raises(MotorsynergyError, match="is empty"):  # VA's window [300, 700) does not fit 30 steps
+        analyze_run(run)
+    assert not (run / "synergy.csv").exists()
+    path = analyze_run(run, overrides={"start": 5, "length": 20})
+    rows = _table(path)
+    assert [r["Checkpoint"] for r in rows] == [f"C{c}" for c in range(10, 0, -1)]
+    assert float(rows[0]["PP"]) == 9.5 and float(rows[0]["PPI"]) == 4.75 and float(rows[0]["PI"]) == 9.5
+    assert main(["analyze", str(run), "--no-div", "--start", "5", "--length", "20"]) == 0
+    kept = [r["Checkpoint"] for r in _table(run / "synergy_no_div.csv")]
+    assert kept == [f"C{c}" for c in (10, 9, 7, 6, 5, 4, 3, 2, 1)]  # C8 (index 7) removed
+    # the spatial area equals an independent computation on the window
+    ro = load_rollouts(run / "rollouts" / "000010.npz")
+    assert float(rows[0]["Spatial area"]) == pytest.approx(spatial_synergy(ro.actions[:, 5:25]).area(), rel=1e-12)
+
+
+def test_analyze_run_without_stats_names_file(tmp_path, capsys):
+    run = _native_run(tmp_path, [1.0, 2.0], with_stats=False)
+    assert main(["analyze", str(run), "--start", "0", "--length", "10"]) == 2
+    err = capsys.readouterr().err
+    assert "000002.npz" in err and "stats/ori_return_mean" in err and "fix:" in err
+    assert not (run / "synergy.csv").exists()
