@@ -433,3 +433,21 @@ def test_cli_import_analyze_summarize(tmp_path, capsys):
     assert [r[0] for r in rows] == ["C3", "C2", "C1"]
     assert main(["summarize", str(tmp_path / "nowhere")]) == 2
     assert "folder not found" in capsys.readouterr().err
+
+
+def test_numpy1_protocol3_pickles_are_read(tmp_path):
+    """Files written by numpy 1.18 name ``numpy.core.multiarray`` (numpy 2 writes ``numpy._core``)."""
+    reward = collections.OrderedDict([("ori-return-average", np.float64(12.5)), ("total-energy-std", 3.0)])
+    ragged = _ragged_object([np.ones((3, 2)), np.zeros((2, 2))])
+    for name, value in (("dict", np.array(reward, dtype=object)), ("ragged", ragged)):
+        payload = pickle.dumps(value, protocol=3).replace(b"numpy._core.multiarray\n", b"numpy.core.multiarray\n")
+        assert b"numpy.core.multiarray\n_reconstruct" in payload
+        path = tmp_path / f"{name}.npy"
+        with path.open("wb") as fh:
+            np.lib.format.write_array_header_1_0(fh, {"descr": "|O", "fortran_order": False, "shape": value.shape})
+            fh.write(payload)
+        got = read_npy(path, allow_objects=True)
+        if name == "dict":
+            assert got.item() == reward and isinstance(got.item()["ori-return-average"], np.float64)
+        else:
+            assert [np.asarray(e).shape for e in got] == [(3, 2), (2, 2)]
