@@ -27,6 +27,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     parser.add_argument("--desired-dist", type=float, default=None, help="distance d* of the distance window")
     parser.add_argument("--x-speed-index", type=int, default=None, help="observation index of the x velocity")
     parser.add_argument("--n-episodes", type=int, default=None, help="episodes analysed per checkpoint")
+    parser.add_argument("--n-components", type=int, default=None, help="spatiotemporal component count K (9)")
     parser.add_argument("--initial-length", type=int, default=None, help="window length carried in at first")
     parser.set_defaults(func=_run)
 
@@ -36,7 +37,7 @@ def _run(args: argparse.Namespace) -> int:
     from motorsynergy.synergy.settings import analysis_settings
 
     overrides: dict[str, Any] = {}
-    for name in ("start", "desired_dist", "x_speed_index", "n_episodes"):
+    for name in ("start", "desired_dist", "x_speed_index", "n_episodes", "n_components"):
         if getattr(args, name) is not None:
             overrides[name] = getattr(args, name)
     if args.length is not None:

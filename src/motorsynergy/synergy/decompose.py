@@ -196,7 +196,8 @@ def spatiotemporal_synergy(
         raise MotorsynergyError(
             f"{k_max} spatiotemporal components asked for, but there are {n} episodes (at most {n})",
             where=where,
-            fix=f"use n_components <= {n} (default n_episodes - 1), or collect more episodes",
+            fix=f"use n_components <= {n} (analyze: --n-components; default n_episodes - 1), "
+            "or collect more episodes",
         )
     # Per-episode, per-joint centring; the time mean as a batched BLAS product (faster than .mean(axis=1)).
     centred = arr - np.full((1, t), 1.0 / t) @ arr
