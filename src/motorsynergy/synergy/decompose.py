@@ -61,13 +61,15 @@ def _svd_wide(m: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     s = np.sqrt(np.einsum("ij,ij->i", b, b))
     order = np.argsort(-s, kind="stable")
     u, b, s = u[:, order], b[order], s[order]
-    vt = np.divide(b, s[:, None], out=np.zeros_like(b), where=s[:, None] > 0)
-    return u, s, vt
+    inverse = np.divide(1.0, s, out=np.zeros_like(s), where=s > 0)
+    b *= inverse[:, None]  # b is a fresh array (fancy-indexed): rows become v_i in place
+    return u, s, b
 
 
 def _scale(arr: np.ndarray) -> float:
     """Rounding floor of the total centred energy: ``size * (64 eps max|x|)²``; below it the data is constant."""
-    return float(arr.size * (64.0 * np.finfo(np.float64).eps * np.abs(arr).max()) ** 2)
+    peak = max(float(arr.max()), -float(arr.min()))  # max|x| without a temporary array
+    return float(arr.size * (64.0 * np.finfo(np.float64).eps * peak) ** 2)
 
 
 def _cumulative_vaf(energies: np.ndarray, n_components: int, where: str, floor: float) -> np.ndarray:
@@ -208,8 +210,9 @@ def spatiotemporal_synergy(
     vaf = _cumulative_vaf(energies, k_max, where, _scale(arr))
     k_svd = min(k_max, vt.shape[0])
     signs = _flip_signs(vt[:k_svd])
-    v_k = np.zeros((k_max, t * d))
-    v_k[:k_svd] = vt[:k_svd] * signs[:, None]
+    v_k = vt[:k_svd] * signs[:, None]
+    if k_svd < k_max:  # more components than the rank allows: zero synergies
+        v_k = np.concatenate([v_k, np.zeros((k_max - k_svd, t * d))])
     c_k = np.zeros((n, k_max))
     c_k[:, :k_svd] = u[:, :k_svd] * (s[:k_svd] * signs)[None, :]
     return SynergyDecomposition(
