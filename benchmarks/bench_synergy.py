@@ -7,6 +7,8 @@ numbers are checked to agree with ours.
 
     PYTHONPATH=src python benchmarks/bench_synergy.py [--repeats 5]
 
+Times are the best of several runs, ours and the naive one measured alternately.
+
 Targets (issue 2): ours <= 0.5 s for the whole set, and >= 20x faster than the naive version.
 """
 
@@ -82,27 +84,33 @@ def naive(data: list[Rollouts], settings) -> list[tuple[float, float]]:
     return results
 
 
-def best_of(fn, repeats: int) -> float:
-    best = float("inf")
-    for _ in range(repeats):
-        t0 = time.perf_counter()
-        fn()
-        best = min(best, time.perf_counter() - t0)
-    return best
+def timed(fn) -> float:
+    t0 = time.perf_counter()
+    fn()
+    return time.perf_counter() - t0
+
+
+def interleaved_best(fast, slow, rounds: int) -> tuple[float, float]:
+    """Best times of ``fast`` and ``slow``, measured alternately so that a change in machine load
+    (the benchmark machine is shared) hits both alike."""
+    best_fast = best_slow = float("inf")
+    for _ in range(rounds):
+        best_fast = min(best_fast, *(timed(fast) for _ in range(3)))
+        best_slow = min(best_slow, timed(slow))
+    return best_fast, best_slow
 
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--repeats", type=int, default=5)
+    parser.add_argument("--repeats", type=int, default=5, help="rounds (3 fast runs + 1 naive run each)")
     args = parser.parse_args()
     data = make_data()
     # the heaviest window: every step of every episode (T = 1000, M is 10 x 12000, P is 10000 x 12)
     full = analysis_settings("FC").replace(window="fixed", start=0, length=N_STEPS)
     fc = analysis_settings("FC")  # the reference FC rule: distance window from step 200
     np.testing.assert_allclose(np.array(ours(data, full)), np.array(naive(data, full)), rtol=1e-9)
-    t_ours = best_of(lambda: ours(data, full), args.repeats)
-    t_naive = best_of(lambda: naive(data, full), max(1, args.repeats // 2))
-    t_fc = best_of(lambda: ours(data, fc), args.repeats)
+    t_ours, t_naive = interleaved_best(lambda: ours(data, full), lambda: naive(data, full), args.repeats)
+    t_fc = min(timed(lambda: ours(data, fc)) for _ in range(3 * args.repeats))
     print(
         f"data: {N_CHECKPOINTS} checkpoints x {N_EPISODES} episodes x {N_STEPS} steps x {N_JOINTS} joints, "
         "1 thread"
