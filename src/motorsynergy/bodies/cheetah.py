@@ -1,0 +1,224 @@
+"""Planar cheetahs: the HalfCheetah chain and the 12-joint FullCheetah quadruped.
+
+Both start from Gymnasium's shipped ``half_cheetah.xml`` (the reference
+``half_cheetah.xml`` is byte-identical to it, spec §2.2); every other model of the
+two families is an edit of that file made here with ``mujoco.MjSpec``:
+
+* HalfCheetah (§2.2), Heavy (§2.3: every mass and inertia x2), joint subsets
+  (§3.4, §6), the shortened "no front foot" geometry of the 4dof/2dof models (§3.4)
+  and the squat models' visual target (§3.3);
+* FullCheetah (§2.4: box torso, four legs, 14 kg) and FullCheetahHeavy (§4.1:
+  explicit masses, 52.04 kg, lower gears, floor friction 0.8) with the damping
+  variants of §4.2.
+"""
+
+from __future__ import annotations
+
+import mujoco
+import numpy as np
+
+from motorsynergy.bodies._spec import compile_spec, gymnasium_asset, load_xml, set_total_mass
+from motorsynergy.errors import MotorsynergyError
+
+__all__ = [
+    "FULL_CHEETAH_DAMPING",
+    "FULL_CHEETAH_JOINTS",
+    "HALF_CHEETAH_JOINTS",
+    "full_cheetah",
+    "half_cheetah",
+]
+
+#: Actuated joints of the stock HalfCheetah, in actuator order.
+HALF_CHEETAH_JOINTS = ("bthigh", "bshin", "bfoot", "fthigh", "fshin", "ffoot")
+#: Actuated joints of the FullCheetah, in actuator order (left side, then right side).
+FULL_CHEETAH_JOINTS = tuple(f"{j}{side}" for side in ("L", "R") for j in HALF_CHEETAH_JOINTS)
+
+# Total mass the reference files force with <compiler settotalmass="14"> (§2.2, §2.4, §3.3, §3.4).
+_CHEETAH_TOTAL_MASS = 14.0
+# §3.4: the 4dof/2dof files lengthen the front shin when they remove the front foot.
+_LONG_FSHIN_HALF_LENGTH = 0.15
+_LONG_FSHIN_POS = (0.09, 0.0, -0.12)
+# §3.3: the squat files add a massless world body "target" with a site at this height.
+_SQUAT_TARGET_HEIGHT = 0.33
+
+#: Leg damping per joint (bthigh, bshin, bfoot, fthigh, fshin, ffoot) of the FullCheetahHeavy files (§4.2).
+FULL_CHEETAH_DAMPING: dict[str, tuple[float, ...]] = {
+    "heavyv3": (6.0, 4.5, 3.0, 4.5, 3.0, 1.5),  # baseline (= HalfCheetah), Energy0-v4 and Symloss*
+    "heavyv4": (7.0, 5.5, 4.0, 5.5, 4.0, 2.5),  # LessSpring
+    "heavyv5": (5.0, 3.5, 2.0, 3.5, 2.0, 0.5),  # MoreSpring
+    "heavyv6": (7.5, 6.0, 4.5, 6.0, 4.5, 3.0),  # MinSpring: +1.5 on every joint
+    "heavyv7": (4.5, 3.0, 1.5, 3.5, 2.0, 0.5),  # ExSpring: -1.5 back, -1 front
+}
+# §4.1: FullCheetahHeavy gears per side and explicit geom masses.
+_HEAVY_GEARS = (85.0, 40.0, 20.0, 70.0, 40.0, 20.0)
+_HEAVY_LEG_MASSES = (3.0, 1.0, 0.5, 3.0, 1.0, 0.5)  # thigh, shin, foot (back, front)
+_HEAVY_TORSO_MASSES = {"torso": 30.0, "head": 3.0, "tail": 1.0, "ear_l": 0.02, "ear_r": 0.02}
+_HEAVY_FLOOR_FRICTION = 0.8
+# §2.4 geometry of the FullCheetah.
+_FC_HIP_X = {"b": -0.5, "f": 0.45}
+_FC_SIDE_Y = {"L": 0.1, "R": -0.1}
+
+
+def _stock_cheetah() -> mujoco.MjSpec:
+    spec = load_xml(gymnasium_asset("half_cheetah.xml"))
+    spec.compiler.settotalmass = -1  # masses are set explicitly below (mujoco 4 deprecates the attribute)
+    return spec
+
+
+def _add_target(spec: mujoco.MjSpec, height: float) -> None:
+    """A massless mocap body with a site, to show a squat target (it has no physics)."""
+    body = spec.worldbody.add_body(name="target", pos=[0.0, 0.0, height], mocap=True)
+    body.add_site(name="target", size=[0.05, 0.05, 0.05], rgba=[0.9, 0.2, 0.2, 0.6])
+
+
+def half_cheetah(
+    *, front_foot: bool = True, total_mass: float = _CHEETAH_TOTAL_MASS, target: bool = False
+) -> mujoco.MjSpec:
+    """The planar HalfCheetah of Gymnasium (reference §2.2), optionally without its front foot.
+
+    Parameters
+    ----------
+    front_foot : bool, default=True
+        ``False`` builds the geometry of the reference ``half_cheetah_4dof.xml`` (§3.4):
+        the ``ffoot`` body is removed and the front shin capsule is lengthened (half
+        length 0.15 at (0.09, 0, -0.12) instead of 0.106 at (0.065, 0, -0.09)).
+    total_mass : float, default=14.0
+        Total compiled mass in kg; every mass and inertia is scaled by one factor, as
+        the reference ``settotalmass`` did (28 gives HalfCheetahHeavy, §2.3).
+    target : bool, default=False
+        Add the squat models' visual target (a massless mocap body at z = 0.33, §3.3).
+
+    Returns
+    -------
+    mujoco.MjSpec
+        nq = nv = 9 (8 without the front foot); actuators in the order
+        :data:`HALF_CHEETAH_JOINTS`; timestep 0.01, Euler.
+    """
+    spec = _stock_cheetah()
+    if not front_foot:
+        spec.delete(spec.body("ffoot"))  # also drops the ffoot actuator
+        fshin = spec.geom("fshin")
+        fshin.size = [fshin.size[0], _LONG_FSHIN_HALF_LENGTH, 0.0]
+        fshin.pos = list(_LONG_FSHIN_POS)
+    set_total_mass(spec, total_mass)
+    if target:
+        _add_target(spec, _SQUAT_TARGET_HEIGHT)
+    return spec
+
+
+def full_cheetah(*, heavy: bool = False, damping_preset: str = "heavyv3") -> mujoco.MjSpec:
+    """The planar four-legged cheetah (reference §2.4), or its 52 kg version (§4.1–4.2).
+
+    Built from the stock HalfCheetah: the torso capsule and head become a box torso
+    (half sizes 0.6, 0.2, 0.05), a head sphere, a tail and two ears; each of the four
+    legs copies the HalfCheetah leg (geometry, ranges, springs), the left legs at
+    y = +0.1 and the right legs at y = -0.1, front hips at x = +0.45 and back hips at
+    x = -0.5. The root stays planar (rootx, rootz, rooty).
+
+    Parameters
+    ----------
+    heavy : bool, default=False
+        ``False``: FullCheetah, 14 kg by density (torso 10.1759 kg), HalfCheetah gears
+        120/90/60/120/60/30. ``True``: FullCheetahHeavy ``full_cheetah_heavyv*.xml`` —
+        explicit masses (torso body 34.04 kg, thigh 3, shin 1, foot 0.5; total
+        52.04 kg), gears 85/40/20/70/40/20, floor friction 0.8.
+    damping_preset : {"heavyv3", "heavyv4", "heavyv5", "heavyv6", "heavyv7"}, default="heavyv3"
+        Leg damping preset of :data:`FULL_CHEETAH_DAMPING` (heavy only; "heavyv6" is
+        MinSpring, "heavyv7" ExSpring). Stiffness is the same in all of them.
+
+    Returns
+    -------
+    mujoco.MjSpec
+        nq = nv = 15, nu = 12 in the order :data:`FULL_CHEETAH_JOINTS`.
+    """
+    if damping_preset not in FULL_CHEETAH_DAMPING:
+        raise MotorsynergyError(
+            f"unknown damping preset {damping_preset!r}",
+            where="damping_preset",
+            fix=f"choose among {sorted(FULL_CHEETAH_DAMPING)}",
+        )
+    stock = _stock_cheetah()
+    stock_model = compile_spec(stock, where="half_cheetah.xml")
+    legs = []  # (name, parent, body pos, geom pos, geom quat, geom size, rgba, joint range, damping, stiffness)
+    for name in HALF_CHEETAH_JOINTS:
+        body_id = stock_model.body(name).id
+        geom = stock_model.geom(name)
+        joint = stock.joint(name)
+        legs.append(
+            (
+                name,
+                stock_model.body(stock_model.body_parentid[body_id]).name,
+                stock_model.body_pos[body_id].copy(),
+                geom.pos.copy(),
+                geom.quat.copy(),
+                geom.size.copy(),
+                geom.rgba.copy(),
+                np.array(joint.range),
+                float(joint.damping[0]),
+                float(joint.stiffness[0]),
+            )
+        )
+    gears = {a.target: float(a.gear[0]) for a in stock.actuators}
+
+    spec = stock
+    spec.delete(spec.body("bthigh"))
+    spec.delete(spec.body("fthigh"))
+    spec.delete(spec.geom("torso"))
+    spec.delete(spec.geom("head"))
+    floor = spec.geom("floor")
+    floor.size = [400.0, 400.0, 40.0]
+    torso = spec.body("torso")
+    box = mujoco.mjtGeom.mjGEOM_BOX
+    torso.add_geom(name="torso", type=box, size=[0.6, 0.2, 0.05])
+    torso.add_geom(name="head", type=mujoco.mjtGeom.mjGEOM_SPHERE, size=[0.146, 0, 0], pos=[0.55, 0, 0.15])
+    tail = torso.add_geom(
+        name="tail", type=mujoco.mjtGeom.mjGEOM_CAPSULE, size=[0.046, 0.05, 0], pos=[-0.55, 0, 0.1]
+    )
+    tail.alt.axisangle = [0.0, 1.0, 0.0, -0.87]
+    tail.alt.type = mujoco.mjtOrientation.mjORIENTATION_AXISANGLE
+    torso.add_geom(name="ear_l", type=box, size=[0.025, 0.025, 0.03], pos=[0.55, 0.07, 0.29])
+    torso.add_geom(name="ear_r", type=box, size=[0.025, 0.025, 0.03], pos=[0.55, -0.07, 0.29])
+
+    damp = FULL_CHEETAH_DAMPING[damping_preset] if heavy else tuple(leg[8] for leg in legs)
+    for side in ("L", "R"):
+        bodies = {"torso": torso}
+        for k, (name, parent, bpos, gpos, gquat, gsize, rgba, jrange, _, stiff) in enumerate(legs):
+            pos = bpos.copy()
+            if parent == "torso":
+                pos = np.array([_FC_HIP_X[name[0]], _FC_SIDE_Y[side], 0.0])
+            else:
+                parent = parent + side
+            body = bodies[parent].add_body(name=name + side, pos=pos)
+            body.add_joint(
+                name=name + side,
+                type=mujoco.mjtJoint.mjJNT_HINGE,
+                axis=[0, 1, 0],
+                range=jrange,
+                damping=[damp[k], 0, 0],
+                stiffness=[stiff, 0, 0],
+            )
+            geom = body.add_geom(
+                name=name + side, type=mujoco.mjtGeom.mjGEOM_CAPSULE, size=gsize, pos=gpos, quat=gquat, rgba=rgba
+            )
+            if heavy:
+                geom.mass = _HEAVY_LEG_MASSES[k]
+            bodies[name + side] = body
+    for side in ("L", "R"):
+        for k, name in enumerate(HALF_CHEETAH_JOINTS):
+            gear = _HEAVY_GEARS[k] if heavy else gears[name]
+            spec.add_actuator(
+                name=name + side,
+                target=name + side,
+                trntype=mujoco.mjtTrn.mjTRN_JOINT,
+                gear=[gear, 0, 0, 0, 0, 0],
+                ctrlrange=[-1, 1],
+                ctrllimited=mujoco.mjtLimited.mjLIMITED_TRUE,
+            )
+    if heavy:
+        for gname, mass in _HEAVY_TORSO_MASSES.items():
+            spec.geom(gname).mass = mass
+        floor.friction = [_HEAVY_FLOOR_FRICTION, floor.friction[1], floor.friction[2]]
+        spec.geom("torso").rgba = [0.8, 0.3, 0.3, 1.0]
+    else:
+        set_total_mass(spec, _CHEETAH_TOTAL_MASS)
+    return spec

@@ -1,0 +1,244 @@
+"""Run and target-speed tasks on planar bodies: HalfCheetah, FullCheetah, any user body.
+
+One class, registered many times with different keyword arguments (STYLE rule 9):
+HalfCheetah and its energy weights and joint subsets (Paper 1, Paper 2 §3.4),
+FullCheetah (§2.4), and FullCheetahHeavy with a target speed and a gait (Paper 3, §4).
+"""
+
+from __future__ import annotations
+
+import collections
+from typing import Any
+
+import numpy as np
+
+from motorsynergy.errors import MotorsynergyError
+from motorsynergy.tasks.base import BodyEnv
+from motorsynergy.tasks.energy import cost_of_transport
+from motorsynergy.tasks.gait import GAITS, couple, soft_gait_residual
+
+__all__ = ["CheetahEnv"]
+
+
+class CheetahEnv(BodyEnv):
+    r"""Run forward (or at a target speed) with a planar body.
+
+    ## Description
+    The body's first root coordinate ``qpos[0]`` is its forward position x (rootx of the
+    cheetahs). The reward is the forward velocity minus a control cost, optionally minus
+    the papers' energy term; for speed tasks the velocity term becomes :math:`-|v_x - v^*|`.
+    On 12-joint FullCheetah bodies a gait coupling can overwrite the right legs' actions
+    (Paper 3 "Symloss", which is not a loss: spec §4.5).
+
+    ## Action Space
+    ``Box(-1, 1, (nu,), float32)``, one normalised motor command per actuated joint in
+    actuator order (``task_info.joint_names``); torque = gear·a. Values outside [-1, 1]
+    are clipped. The joint table of any id: ``motorsynergy envs --describe ID``.
+
+    ## Observation Space
+    ``[qpos[1:], qvel]`` (rootx excluded): 17 for HalfCheetah, 29 for FullCheetah, nq - 1 + nv in general.
+
+    ## Rewards
+    With the applied action :math:`a` (clipped, coupled), :math:`v_x = \Delta x / dt`:
+
+    .. math::
+        r = \underbrace{w_f\,\rho}_{\text{reward\_run}}
+            \underbrace{- w_c \textstyle\sum_i a_i^2}_{\text{reward\_ctrl}}
+            \underbrace{- w_k \textstyle\sum \mathrm{clip}(f_{ext}, -1, 1)^2}_{\text{reward\_contact}}
+            \underbrace{- w_g\,|g(a) - T|}_{\text{reward\_gait}}
+            \underbrace{- w_E\,E_t}_{\text{reward\_energy}},
+        \qquad \rho = v_x \text{ or } -|v_x - v^*|
+
+    with :math:`E_t = \sum_i |a_i||\Delta\theta_i|` (``energy``). ``ori_reward`` is
+    :math:`r + w_E E_t`, the papers' P term. reward_contact and reward_gait appear
+    for FullCheetah bodies and when their weights are non-zero.
+
+    Info also holds ``x_position``, ``x_velocity`` (as the reference: :math:`\rho`, so
+    in speed tasks it is :math:`-|v_x - v^*|`, §4.3), ``forward_velocity`` (the true
+    :math:`v_x`), ``energy_work`` (:math:`\sum_i |g_i a_i \Delta\theta_i|`, J),
+    ``cost_of_transport`` (work since reset / (m g |x - x_0|)), ``applied_action``.
+
+    ## Starting State
+    qpos = qpos0 + U(-0.1, 0.1) on every coordinate (rootx included), qvel = 0.1·N(0, 1).
+
+    ## Episode End
+    Never terminates; truncated at 1000 steps (50 s at dt = 0.05).
+
+    ## Arguments
+    body : str, default="half_cheetah"
+        Body of :mod:`motorsynergy.bodies`; other keyword arguments not listed here go to it
+        (``joints``, ``mass_scale``, ``heavy``, ``damping``, ``path``, ...).
+    forward_reward_weight : float, default=1.0
+        :math:`w_f`.
+    ctrl_cost_weight : float, default=0.1
+        :math:`w_c`.
+    energy_weight : float, default=0.0
+        :math:`w_E` (the reference ``energy_weights``).
+    target_speed : float or None, default=None
+        :math:`v^*` in m/s; None (or 0, as in the reference) runs as fast as possible.
+    gait : {"gallop", "trot", "trotv2"} or None, default=None
+        Hard coupling of the 12-D action (:func:`motorsynergy.tasks.gait.couple`), applied only
+        when ``soft_gait_penalty_weight == 0``; "gallop" only when ``contact_cost_weight == 0``
+        (both as in the reference, §4.3).
+    phase_delay : int, default=0
+        Gallop only: the right legs copy the left action of ``phase_delay`` steps earlier.
+    soft_gait_penalty_weight, soft_gait_target : float, default=0.0
+        :math:`w_g`, :math:`T` of the soft gait penalty (:func:`~motorsynergy.tasks.gait.soft_gait_residual`).
+    contact_cost_weight : float, default=0.0
+        :math:`w_k`.
+    contact_forces : {"reference", "physical"}, default="reference"
+        "reference": :math:`f_{ext} = 0` as in the papers' runs (§3.5); "physical": MuJoCo's forces.
+    reset_noise_scale : float, default=0.1
+    frame_skip : int, default=5
+
+    ## Version History
+    * v0 … v6 as the reference ids (§1, §4.4): the version of a FullCheetahHeavy id selects v*.
+    """
+
+    pure_reward_key = "reward_run"
+
+    def __init__(
+        self,
+        body: str = "half_cheetah",
+        *,
+        forward_reward_weight: float = 1.0,
+        ctrl_cost_weight: float = 0.1,
+        energy_weight: float = 0.0,
+        target_speed: float | None = None,
+        gait: str | None = None,
+        phase_delay: int = 0,
+        soft_gait_penalty_weight: float = 0.0,
+        soft_gait_target: float = 0.0,
+        contact_cost_weight: float = 0.0,
+        contact_forces: str = "reference",
+        reset_noise_scale: float = 0.1,
+        frame_skip: int = 5,
+        env_id: str | None = None,
+        analysis_agent: str | None = None,
+        render_mode: str | None = None,
+        width: int = 480,
+        height: int = 480,
+        **body_params: Any,
+    ) -> None:
+        super().__init__(
+            body,
+            frame_skip=frame_skip,
+            energy_weight=energy_weight,
+            contact_forces=contact_forces,
+            reset_noise_scale=reset_noise_scale,
+            env_id=env_id,
+            analysis_agent=analysis_agent,
+            render_mode=render_mode,
+            width=width,
+            height=height,
+            body_params=body_params,
+        )
+        if gait is not None and gait not in GAITS:
+            raise MotorsynergyError(f"unknown gait {gait!r}", where="gait", fix=f"use one of {GAITS} or None")
+        if gait is not None and self._nu != 12:
+            raise MotorsynergyError(
+                f"gait coupling needs the 12 actuators of a FullCheetah body, this body has {self._nu}",
+                where="gait",
+                fix="use body='full_cheetah' or gait=None",
+            )
+        if int(phase_delay) < 0 or (phase_delay and gait != "gallop"):
+            raise MotorsynergyError(
+                f"phase_delay must be >= 0 and only goes with gait='gallop', got {phase_delay} with {gait!r}",
+                where="phase_delay",
+            )
+        self.forward_reward_weight = float(forward_reward_weight)
+        self.ctrl_cost_weight = float(ctrl_cost_weight)
+        self.target_speed = None if not target_speed else float(target_speed)  # the reference: 0 means none
+        self.gait = gait
+        self.soft_gait_penalty_weight = float(soft_gait_penalty_weight)
+        self.soft_gait_target = float(soft_gait_target)
+        self.contact_cost_weight = float(contact_cost_weight)
+        # §4.3: the hard coupling runs only without the soft penalty, and gallop only without contact cost.
+        self._couple = (
+            gait is not None
+            and self.soft_gait_penalty_weight == 0.0
+            and not (gait == "gallop" and self.contact_cost_weight != 0.0)
+        )
+        self._soft_gait = gait is not None and self.soft_gait_penalty_weight != 0.0
+        self.phase_delay = int(phase_delay)
+        self._left_history: collections.deque[np.ndarray] = collections.deque(maxlen=max(self.phase_delay, 1))
+        self._full_terms = (
+            self._nu == 12 or self.contact_cost_weight != 0.0 or self.soft_gait_penalty_weight != 0.0
+        )
+        self._x_reset = 0.0
+        self._work_sum = 0.0
+        self._finish_init()
+
+    def _target_speed(self) -> float | None:
+        return self.target_speed
+
+    def _gait(self) -> str | None:
+        return self.gait
+
+    def _observation(self) -> np.ndarray:
+        return np.concatenate((self.data.qpos[1:], self.data.qvel))
+
+    def _after_reset(self) -> None:
+        self._x_reset = float(self.data.qpos[0])
+        self._work_sum = 0.0
+        self._left_history.clear()  # deviation: the reference kept this history across resets (§7.7)
+        self._left_history.extend([np.zeros(6)] * self.phase_delay)
+
+    def _reset_info(self) -> dict[str, Any]:
+        return {"x_position": float(self.data.qpos[0])}
+
+    def step(self, action: Any):
+        a = self._check_action(action)
+        if self._couple:
+            delayed = None
+            if self.phase_delay:
+                delayed = self._left_history[0]
+                self._left_history.append(a[0:6].copy())
+            applied = couple(a, self.gait, delayed)
+        else:
+            applied = a
+        qpos = self.data.qpos
+        x_before = float(qpos[0])
+        dtheta = self._simulate(applied)
+        x_after = float(qpos[0])
+        velocity = (x_after - x_before) / self.dt
+        run = velocity if self.target_speed is None else -abs(velocity - self.target_speed)
+
+        # ALGO LOGIC: the signed reward terms, summed in info order (STYLE rule 8).
+        reward_run = self.forward_reward_weight * run
+        reward_ctrl = -self.ctrl_cost_weight * float(applied @ applied)
+        energy = float(np.abs(applied) @ np.abs(dtheta))
+        work = float(np.abs(self._gear * applied * dtheta).sum())
+        reward_energy = -self.energy_weight * energy
+        self._work_sum += work
+        info: dict[str, Any] = {
+            "x_position": x_after,
+            "x_velocity": run,
+            "forward_velocity": velocity,
+            "reward_run": reward_run,
+            "reward_ctrl": reward_ctrl,
+        }
+        ori = reward_run + reward_ctrl
+        if self._full_terms:
+            contact = 0.0
+            if self.contact_cost_weight != 0.0 and self._physical_contacts:
+                f = self._contact_forces()
+                contact = float((f * f).sum())
+            gait_term = 0.0
+            if self._soft_gait:
+                gait_term = abs(soft_gait_residual(a, self.gait) - self.soft_gait_target)
+            reward_contact = -self.contact_cost_weight * contact
+            reward_gait = -self.soft_gait_penalty_weight * gait_term
+            info["reward_contact"] = reward_contact
+            info["reward_gait"] = reward_gait
+            ori = ori + reward_contact + reward_gait
+        reward = ori + reward_energy
+        info["reward_energy"] = reward_energy
+        info["ori_reward"] = ori
+        info["energy"] = energy
+        info["energy_work"] = work
+        info["cost_of_transport"] = cost_of_transport(
+            self._work_sum, x_after - self._x_reset, self.total_mass, self.gravity
+        )
+        info["applied_action"] = applied
+        return np.concatenate((qpos[1:], self.data.qvel)), reward, False, False, info
