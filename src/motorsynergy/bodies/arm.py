@@ -101,6 +101,7 @@ def vertical_arm(*, n_joints: int = 2, ranges: str | Mapping[str, Sequence[float
 
     spec = mujoco.MjSpec()
     spec.modelname = f"vertical_arm_{n_joints}dof"
+    spec.compiler.degree = False  # every angle here is in radians
     spec.compiler.inertiafromgeom = mujoco.mjtInertiaFromGeom.mjINERTIAFROMGEOM_AUTO
     spec.option.timestep = 0.01
     spec.option.integrator = mujoco.mjtIntegrator.mjINT_RK4
@@ -200,6 +201,7 @@ def real_arm(*, n_joints: int = 7, gear: float = 100.0, limb_mass_scale: float =
     kept = _REAL_ARM_KEPT[n_joints]
     spec = mujoco.MjSpec()
     spec.modelname = f"real_arm_{n_joints}dof"
+    spec.compiler.degree = False  # every angle here is in radians
     spec.compiler.inertiafromgeom = mujoco.mjtInertiaFromGeom.mjINERTIAFROMGEOM_AUTO
     spec.option.timestep = 0.01
     spec.option.integrator = mujoco.mjtIntegrator.mjINT_EULER

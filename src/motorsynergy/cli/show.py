@@ -1,0 +1,41 @@
+"""``motorsynergy show ID -o file.png``: render a still image of an environment headlessly."""
+
+from __future__ import annotations
+
+import argparse
+
+__all__ = ["register"]
+
+
+def register(subparsers: argparse._SubParsersAction) -> None:
+    parser = subparsers.add_parser(
+        "show",
+        help="render a still image of an environment (EGL, falling back to OSMesa)",
+        description="Reset an environment, optionally step it with zero actions, and save one frame as a PNG.",
+    )
+    parser.add_argument("env_id", metavar="ID", help="registered id or family name")
+    parser.add_argument("-o", "--output", required=True, help="PNG file to write")
+    parser.add_argument("--width", type=int, default=480)
+    parser.add_argument("--height", type=int, default=480)
+    parser.add_argument("--steps", type=int, default=0, help="zero-action steps before the frame")
+    parser.add_argument("--seed", type=int, default=0)
+    parser.add_argument("--set", action="append", metavar="KEY=VALUE", help="override a parameter (JSON value)")
+    parser.set_defaults(func=_run)
+
+
+def _run(args: argparse.Namespace) -> int:
+    from motorsynergy.tasks import parse_overrides, resolve
+    from motorsynergy.tasks.render import render_still_headless
+
+    resolve(args.env_id)  # an unknown id fails here, with the closest ids
+    path, backend = render_still_headless(
+        args.env_id,
+        args.output,
+        width=args.width,
+        height=args.height,
+        steps=args.steps,
+        seed=args.seed,
+        overrides=parse_overrides(args.set),
+    )
+    print(f"wrote {path} ({args.width}x{args.height}, {backend})")
+    return 0
