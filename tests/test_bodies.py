@@ -29,16 +29,28 @@ def _actuated(model: mujoco.MjModel, field: str) -> np.ndarray:
 @pytest.mark.parametrize(
     ("env_id", "masses"),
     [
-        ("HalfCheetah-Energy0-v0", dict(torso=6.2502, bthigh=1.5435, bshin=1.5874, bfoot=1.0954, fthigh=1.4381,
-                                        fshin=1.2008, ffoot=0.8845)),
-        ("HalfCheetahHeavy-Energy0-v0", dict(torso=12.5004, bthigh=3.0870, bshin=3.1749, bfoot=2.1908,
-                                             fthigh=2.8762, fshin=2.4017, ffoot=1.7690)),
-        ("HalfCheetah4dof-Energy0-v0", dict(torso=6.4807, bthigh=1.6004, bshin=1.6460, bfoot=1.1358, fthigh=1.4911,
-                                            fshin=1.6460)),
-        ("HalfCheetah2dof-Energy0-v0", dict(torso=6.4807, bthigh=1.6004, bshin=1.6460, bfoot=1.1358, fthigh=1.4911,
-                                            fshin=1.6460)),
+        (
+            "HalfCheetah-Energy0-v0",
+            dict(
+                torso=6.2502, bthigh=1.5435, bshin=1.5874, bfoot=1.0954, fthigh=1.4381, fshin=1.2008, ffoot=0.8845
+            ),
+        ),
+        (
+            "HalfCheetahHeavy-Energy0-v0",
+            dict(
+                torso=12.5004, bthigh=3.0870, bshin=3.1749, bfoot=2.1908, fthigh=2.8762, fshin=2.4017, ffoot=1.7690
+            ),
+        ),
+        (
+            "HalfCheetah4dof-Energy0-v0",
+            dict(torso=6.4807, bthigh=1.6004, bshin=1.6460, bfoot=1.1358, fthigh=1.4911, fshin=1.6460),
+        ),
+        (
+            "HalfCheetah2dof-Energy0-v0",
+            dict(torso=6.4807, bthigh=1.6004, bshin=1.6460, bfoot=1.1358, fthigh=1.4911, fshin=1.6460),
+        ),
     ],
-)  # fmt: skip
+)
 def test_half_cheetah_masses(env_id, masses):
     model = make(env_id).unwrapped.model
     got = _masses(model)
@@ -71,8 +83,9 @@ def test_full_cheetah_p1():
     got = _masses(m)
     assert got["torso"] == pytest.approx(10.1759, abs=1e-3)
     for side in "LR":
-        for name, mass in dict(bthigh=0.3808, bshin=0.3917, bfoot=0.2703, fthigh=0.3548, fshin=0.2963,
-                               ffoot=0.2182).items():  # fmt: skip
+        for name, mass in dict(
+            bthigh=0.3808, bshin=0.3917, bfoot=0.2703, fthigh=0.3548, fshin=0.2963, ffoot=0.2182
+        ).items():
             assert got[name + side] == pytest.approx(mass, abs=1e-3)
     assert (m.nq, m.nv, m.nu) == (15, 15, 12)
     np.testing.assert_array_equal(m.actuator_gear[:, 0], HC_GEAR * 2)
@@ -176,7 +189,16 @@ def test_real_arm_reach_matches_spec():
 def test_long_ant(redundant):
     env = make("AntSquaTRedundant-Energy0-v0" if redundant else "AntRun-Energy0-v0").unwrapped
     m = env.model
-    assert env.task_info.joint_names == ("hip_1", "ankle_1", "hip_2", "ankle_2", "hip_3", "ankle_3", "hip_4", "ankle_4")
+    assert env.task_info.joint_names == (
+        "hip_1",
+        "ankle_1",
+        "hip_2",
+        "ankle_2",
+        "hip_3",
+        "ankle_3",
+        "hip_4",
+        "ankle_4",
+    )
     np.testing.assert_array_equal(m.actuator_gear[:, 0], [80, 100] * 4)
     assert float(m.body_mass.sum()) == pytest.approx(3.868, abs=1e-3)
     assert m.body_mass[m.body("torso").id] == pytest.approx(3.0)
@@ -210,12 +232,14 @@ def test_common_edits_and_mass_scale():
 
 def test_user_xml_that_does_not_compile_names_file_and_mujoco_message(tmp_path):
     bad = tmp_path / "robot.xml"
-    bad.write_text('<mujoco><worldbody><body><joint name="a"/><geom size=".1"/></body></worldbody>'
-                   '<actuator><motor joint="knee"/></actuator></mujoco>')  # fmt: skip
+    bad.write_text(
+        '<mujoco><worldbody><body><joint name="a"/><geom size=".1"/></body></worldbody>'
+        '<actuator><motor joint="knee"/></actuator></mujoco>'
+    )
     with pytest.raises(MotorsynergyError) as exc:
         build("xml", path=bad)
     assert str(bad) in str(exc.value) and "knee" in str(exc.value) and "compile" in str(exc.value)
     broken = tmp_path / "broken.xml"
     broken.write_text("<mujoco><worldbody></mujoco>")
-    with pytest.raises(MotorsynergyError, match="broken.xml.*parse"):
+    with pytest.raises(MotorsynergyError, match=r"broken\.xml.*parse"):
         build("xml", path=broken)

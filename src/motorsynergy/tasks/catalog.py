@@ -29,7 +29,8 @@ def env_table(ids: Iterable[str] | None = None) -> list[dict[str, Any]]:
                 "dof": info.n_joints,
                 "obs": int(env.observation_space.shape[0]),
                 "act": int(env.action_space.shape[0]),
-                "task": spec.family + (f" v*={info.target_speed:g}" if info.target_speed else "")
+                "task": spec.family
+                + (f" v*={info.target_speed:g}" if info.target_speed else "")
                 + (f" {info.gait}" if info.gait else ""),
                 "agent": info.analysis_agent,
                 "paper": spec.paper,

@@ -58,7 +58,7 @@ def cost_of_transport(work: float, distance: float, mass: float, gravity: float 
 
     Returns NaN when :math:`|d| < 10^{-9}` m (no displacement, no defined cost).
 
-    >>> cost_of_transport(98.1, 10.0, 1.0)
+    >>> round(cost_of_transport(98.1, 10.0, 1.0), 12)
     1.0
     >>> cost_of_transport(1.0, 0.0, 1.0)
     nan

@@ -174,7 +174,8 @@ for _name, _xml in (
 ):
     for _g, _gait in (("G", "gallop"), ("T", "trot")):
         _paper = "P3" if _name in ("MinSpring", "ExSpring") and _g == "G" else ""
-        _add(f"FullCheetahHeavy-{_name}{_g}-v4", "run", _paper, **_FCH, damping_preset=_xml, target_speed=3.0, gait=_gait)
+        _kw = _FCH | {"damping_preset": _xml, "target_speed": 3.0, "gait": _gait}
+        _add(f"FullCheetahHeavy-{_name}{_g}-v4", "run", _paper, **_kw)
 
 # ------------------------------------------------------------------------------------- Paper 2 arms (§3.1, 3.2)
 _VA_CTRL = {"Energy0": 0.05, "Energyz": 0.0, "EnergyPoint5": 0.5, "EnergyOne": 1.0}

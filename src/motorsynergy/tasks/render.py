@@ -83,8 +83,15 @@ def render_still_headless(
     import json
 
     args = json.dumps(
-        {"env_id": env_id, "path": str(path), "width": width, "height": height, "steps": steps, "seed": seed,
-         "overrides": overrides or {}}  # fmt: skip
+        {
+            "env_id": env_id,
+            "path": str(path),
+            "width": width,
+            "height": height,
+            "steps": steps,
+            "seed": seed,
+            "overrides": overrides or {},
+        }
     )
     wanted = os.environ.get("MUJOCO_GL", "").lower()
     order = [wanted] + [b for b in BACKENDS if b != wanted] if wanted in BACKENDS else list(BACKENDS)
@@ -115,9 +122,14 @@ def _main(argv: list[str]) -> int:
 
     args = json.loads(argv[0])
     render_still(
-        args["env_id"], args["path"], width=args["width"], height=args["height"], steps=args["steps"],
-        seed=args["seed"], **args["overrides"],
-    )  # fmt: skip
+        args["env_id"],
+        args["path"],
+        width=args["width"],
+        height=args["height"],
+        steps=args["steps"],
+        seed=args["seed"],
+        **args["overrides"],
+    )
     return 0
 
 

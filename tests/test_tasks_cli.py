@@ -1,0 +1,51 @@
+"""The `motorsynergy envs` and `motorsynergy show` subcommands."""
+
+from __future__ import annotations
+
+import struct
+import zlib
+
+import numpy as np
+
+from motorsynergy.cli import main
+
+
+def test_envs_lists_ids_with_sizes(capsys):
+    assert main(["envs", "HalfCheetah-Energy0-v0", "AntRun-Energy0-v0", "RealArm7dof-Energy0-v5"]) == 0
+    out = capsys.readouterr().out.splitlines()
+    assert out[0].split() == ["id", "body", "dof", "obs", "act", "task", "agent", "paper"]
+    rows = {line.split()[0]: line.split() for line in out[1:]}
+    assert rows["HalfCheetah-Energy0-v0"][1:5] == ["half_cheetah", "6", "17", "6"]
+    assert rows["AntRun-Energy0-v0"][1:5] == ["long_ant", "8", "111", "8"]
+    assert main(["envs", "--describe", "RealArm7dof-Energy0-v5"]) == 0
+    assert "| 0 | s_abduction | [-1.57, 0.7] | 25 | 5 |" in capsys.readouterr().out
+
+
+def test_envs_unknown_id_exits_with_closest(capsys):
+    assert main(["envs", "HalfCheeta-Energy0-v0"]) == 2
+    assert "HalfCheetah-Energy0-v0" in capsys.readouterr().err
+
+
+def _read_png(path):
+    data = path.read_bytes()
+    assert data[:8] == b"\x89PNG\r\n\x1a\n"
+    pos, idat, (w, h) = 8, b"", (0, 0)
+    while pos < len(data):
+        (length,) = struct.unpack(">I", data[pos : pos + 4])
+        tag, body = data[pos + 4 : pos + 8], data[pos + 8 : pos + 8 + length]
+        if tag == b"IHDR":
+            w, h = struct.unpack(">II", body[:8])
+        elif tag == b"IDAT":
+            idat += body
+        pos += 12 + length
+    raw = np.frombuffer(zlib.decompress(idat), dtype=np.uint8).reshape(h, 1 + 3 * w)
+    return raw[:, 1:].reshape(h, w, 3)
+
+
+def test_show_renders_a_non_blank_png(tmp_path, capsys):
+    out = tmp_path / "hc.png"
+    assert main(["show", "HalfCheetah-Energy0-v0", "-o", str(out), "--width", "64", "--height", "48"]) == 0
+    image = _read_png(out)
+    assert image.shape == (48, 64, 3)
+    assert image.std() > 5.0  # not a blank frame
+    assert "wrote" in capsys.readouterr().out
