@@ -303,3 +303,36 @@ def test_register_agent_from_user_xml(tmp_path):
     )
     with pytest.raises(MotorsynergyError, match=r"bad\.xml"):
         register_agent("Bad-Energy0-v0", family="run", body="xml", path=str(bad))
+
+
+@pytest.mark.parametrize(
+    ("env_id", "z_rest"),
+    [
+        ("HalfCheetahSquat6dof-EnergyAlt-v0", 0.57),
+        ("HalfCheetahSquat4dof-EnergyAlt-v0", 0.55),
+        ("HalfCheetahSquat2dof-EnergyAlt-v0", 0.58),
+        ("AntRun-Energy0-v0", 0.32),
+    ],
+)
+def test_resting_torso_height_matches_spec(env_id, z_rest):
+    """Zero control, no reset noise: the torso settles where the reference models did (§3.3, §3.5)."""
+    env = make(env_id, reset_noise_scale=0.0)
+    env.reset(seed=0)
+    for _ in range(150):
+        env.step(np.zeros(env.action_space.shape))
+    u = env.unwrapped
+    assert u.data.xpos[u.model.body("torso").id][2] == pytest.approx(z_rest, abs=0.006)
+
+
+def test_target_workspaces_match_spec():
+    t = 0.02 * np.arange(1, 1001)
+    va = np.array([vertical_arm_target(x) for x in t])
+    assert va[:, 0].min() == pytest.approx(0.087, abs=1e-3) and va[:, 0].max() == pytest.approx(0.213, abs=1e-3)
+    assert va[:, 2].min() == pytest.approx(-0.226, abs=1e-3) and va[:, 2].max() == pytest.approx(0.046, abs=1e-3)
+    dist = np.linalg.norm(va - [0.0, 0.01, -0.005], axis=1)
+    assert np.mean(dist > 0.21) == pytest.approx(0.39, abs=0.01) and np.mean(dist > 0.22) == pytest.approx(0.19, abs=0.01)
+    for pcx, max_dist, unreachable in ((0.05, 0.699, 0.0), (0.10, 0.747, 0.24), (0.20, 0.844, 0.43)):
+        ra = np.array([real_arm_target(x, pcx) for x in t])
+        dist = np.linalg.norm(ra - [-0.15, 0.0, 0.6], axis=1)
+        assert dist.max() == pytest.approx(max_dist, abs=1e-3)
+        assert np.mean(dist > 0.6996) == pytest.approx(unreachable, abs=0.01)

@@ -9,6 +9,7 @@ import numpy as np
 
 from motorsynergy.errors import MotorsynergyError
 from motorsynergy.tasks.base import BodyEnv
+from motorsynergy.tasks.energy import cost_of_transport
 
 __all__ = ["AntEnv"]
 
@@ -58,7 +59,8 @@ class AntEnv(BodyEnv):
     as in the reference); :math:`h = |1 - \sum_k R_{2k}|` of the torso frame.
     ``ori_reward`` = r - reward_energy; ``energy`` = :math:`\sum_i |a_i||\Delta\theta_i|`;
     ``pure_dist`` = :math:`-\lVert p_{torso} - p_{tgt}\rVert` (squat); also ``x_position``,
-    ``forward_velocity``, ``energy_work``, ``applied_action``.
+    ``forward_velocity``, ``energy_work`` (:math:`\sum_i |g_i a_i \Delta\theta_i|`, J),
+    ``cost_of_transport`` (run: work since reset / (m g |x - x_0|)), ``applied_action``.
 
     ## Starting State
     qpos0 + U(-0.1, 0.1) on all 15 coordinates (quaternion included, not renormalised, as the
@@ -148,9 +150,13 @@ class AntEnv(BodyEnv):
         self._mocap = int(m.body_mocapid[target_body]) if target_body >= 0 else -1
         self._steps = 0
         self._target = np.zeros(3)
+        self._x_reset = 0.0
+        self._work_sum = 0.0
         self._finish_init()
 
     def _after_reset(self) -> None:
+        self._x_reset = float(self.data.qpos[0])
+        self._work_sum = 0.0
         self._steps = 0
         self._target = np.array([self.data.qpos[0], self.data.qpos[1], self.target_heights[0]])
         self._show_target()
@@ -211,7 +217,13 @@ class AntEnv(BodyEnv):
         info["reward_energy"] = reward_energy
         info["ori_reward"] = ori
         info["energy"] = energy
-        info["energy_work"] = float(np.abs(self._gear * a * dtheta).sum())
+        work = float(np.abs(self._gear * a * dtheta).sum())
+        info["energy_work"] = work
+        if not self._squat:
+            self._work_sum += work
+            info["cost_of_transport"] = cost_of_transport(
+                self._work_sum, x_after - self._x_reset, self.total_mass, self.gravity
+            )
         info["applied_action"] = a
         if self._squat:
             self._steps += 1
