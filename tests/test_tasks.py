@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+import warnings
 
 import gymnasium as gym
 import numpy as np
@@ -330,9 +331,25 @@ def test_target_workspaces_match_spec():
     assert va[:, 0].min() == pytest.approx(0.087, abs=1e-3) and va[:, 0].max() == pytest.approx(0.213, abs=1e-3)
     assert va[:, 2].min() == pytest.approx(-0.226, abs=1e-3) and va[:, 2].max() == pytest.approx(0.046, abs=1e-3)
     dist = np.linalg.norm(va - [0.0, 0.01, -0.005], axis=1)
-    assert np.mean(dist > 0.21) == pytest.approx(0.39, abs=0.01) and np.mean(dist > 0.22) == pytest.approx(0.19, abs=0.01)
+    assert np.mean(dist > 0.21) == pytest.approx(0.39, abs=0.01)  # beyond the 4/6/8-dof reach
+    assert np.mean(dist > 0.22) == pytest.approx(0.19, abs=0.01)  # beyond the 2-dof reach
     for pcx, max_dist, unreachable in ((0.05, 0.699, 0.0), (0.10, 0.747, 0.24), (0.20, 0.844, 0.43)):
         ra = np.array([real_arm_target(x, pcx) for x in t])
         dist = np.linalg.norm(ra - [-0.15, 0.0, 0.6], axis=1)
         assert dist.max() == pytest.approx(max_dist, abs=1e-3)
         assert np.mean(dist > 0.6996) == pytest.approx(unreachable, abs=0.01)
+
+
+@pytest.mark.parametrize(
+    "env_id",
+    ["HalfCheetah-Energy0-v0", "FullCheetahHeavy-SymlossT-v4", "VA4dof-Energy0-v0", "AntSquaT-Energy0-v0"],
+)
+def test_gymnasium_env_checker_passes(env_id):
+    from gymnasium.utils.env_checker import check_env
+
+    with warnings.catch_warnings():
+        warnings.simplefilter(
+            "error"
+        )  # any checker warning fails the test, except unbounded Boxes (as Gymnasium's)
+        warnings.filterwarnings("ignore", message=".*infinity.*")
+        check_env(make(env_id).unwrapped, skip_render_check=True)

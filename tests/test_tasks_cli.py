@@ -49,3 +49,23 @@ def test_show_renders_a_non_blank_png(tmp_path, capsys):
     assert image.shape == (48, 64, 3)
     assert image.std() > 5.0  # not a blank frame
     assert "wrote" in capsys.readouterr().out
+
+
+def test_docs_worked_example_runs(tmp_path):
+    """The user-XML example of docs/bodies.md runs as written (XML, Python, JSON file, CLI)."""
+    import re
+    import subprocess
+    import sys
+    from pathlib import Path
+
+    text = (Path(__file__).parents[1] / "docs" / "bodies.md").read_text()
+    section = text[text.index("## Worked example") :]
+    blocks = dict(re.findall(r"```(xml|python|json)\n(.*?)```", section, flags=re.S))
+    (tmp_path / "crawler.xml").write_text(blocks["xml"])
+    (tmp_path / "agents.json").write_text(blocks["json"])
+    src = str(Path(__file__).parents[1] / "src")
+    out = subprocess.run([sys.executable, "-c", blocks["python"]], cwd=tmp_path, capture_output=True, text=True,
+                         env={"PYTHONPATH": src, "PATH": "/usr/bin:/bin"})  # fmt: skip
+    assert out.returncode == 0, out.stderr
+    assert out.stdout.strip() == "Crawler"
+    assert main(["envs", "--agents", str(tmp_path / "agents.json"), "Crawler-Energy0-v0"]) == 0

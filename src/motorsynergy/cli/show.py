@@ -20,13 +20,16 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     parser.add_argument("--steps", type=int, default=0, help="zero-action steps before the frame")
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--set", action="append", metavar="KEY=VALUE", help="override a parameter (JSON value)")
+    parser.add_argument("--agents", metavar="FILE", help="JSON file of user agents to register first")
     parser.set_defaults(func=_run)
 
 
 def _run(args: argparse.Namespace) -> int:
-    from motorsynergy.tasks import parse_overrides, resolve
+    from motorsynergy.tasks import load_agents, parse_overrides, resolve
     from motorsynergy.tasks.render import render_still_headless
 
+    if args.agents:
+        load_agents(args.agents)
     resolve(args.env_id)  # an unknown id fails here, with the closest ids
     path, backend = render_still_headless(
         args.env_id,
@@ -36,6 +39,7 @@ def _run(args: argparse.Namespace) -> int:
         steps=args.steps,
         seed=args.seed,
         overrides=parse_overrides(args.set),
+        agents=args.agents,
     )
     print(f"wrote {path} ({args.width}x{args.height}, {backend})")
     return 0

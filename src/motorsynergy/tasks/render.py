@@ -77,9 +77,13 @@ def render_still_headless(
     steps: int = 0,
     seed: int = 0,
     overrides: dict[str, Any] | None = None,
+    agents: str | os.PathLike[str] | None = None,
     timeout: float = 120.0,
 ) -> tuple[Path, str]:
-    """:func:`render_still` in a child process, EGL first, then OSMesa; returns (path, backend used)."""
+    """:func:`render_still` in a child process, EGL first, then OSMesa; returns (path, backend used).
+
+    ``agents`` is a JSON file of user agents (:func:`~motorsynergy.tasks.load_agents`) the child registers first.
+    """
     import json
 
     args = json.dumps(
@@ -91,6 +95,7 @@ def render_still_headless(
             "steps": steps,
             "seed": seed,
             "overrides": overrides or {},
+            "agents": str(agents) if agents else None,
         }
     )
     wanted = os.environ.get("MUJOCO_GL", "").lower()
@@ -121,6 +126,10 @@ def _main(argv: list[str]) -> int:
     import json
 
     args = json.loads(argv[0])
+    if args.get("agents"):
+        from motorsynergy.tasks.registry import load_agents
+
+        load_agents(args["agents"])
     render_still(
         args["env_id"],
         args["path"],
