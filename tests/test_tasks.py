@@ -248,6 +248,7 @@ def test_parametric_make_and_gymnasium_make():
     assert env.action_space.shape == (3,) and env.observation_space.shape == (11,)
     assert float(u.model.body_mass.sum()) == pytest.approx(28.0)
     assert u.task_info.env_id == "HalfCheetah" and u.energy_weight == 0.3
+    assert u.task_info.analysis_agent == "HC3dof"
     env.reset(seed=0)
     info = env.step(np.ones(3))[4]
     assert info["reward_energy"] == pytest.approx(-0.3 * info["energy"])
@@ -353,3 +354,21 @@ def test_gymnasium_env_checker_passes(env_id):
         )  # any checker warning fails the test, except unbounded Boxes (as Gymnasium's)
         warnings.filterwarnings("ignore", message=".*infinity.*")
         check_env(make(env_id).unwrapped, skip_render_check=True)
+
+
+def test_half_cheetah_matches_gymnasium_half_cheetah_v5():
+    """The reference half_cheetah.xml is Gymnasium's (spec §2.2): same masses, dynamics and reward."""
+    ours, ref = make("HalfCheetah-Energy0-v0"), gym.make("HalfCheetah-v5")
+    ours.reset(seed=0)
+    ref.reset(seed=0)
+    u, r = ours.unwrapped, ref.unwrapped
+    np.testing.assert_allclose(u.model.body_mass, r.model.body_mass, atol=1e-12)
+    np.testing.assert_allclose(u.model.body_inertia, r.model.body_inertia, atol=1e-12)
+    r.set_state(u.data.qpos.copy(), u.data.qvel.copy())
+    rng = np.random.default_rng(0)
+    for _ in range(20):  # the dynamics are chaotic: 1e-16 differences grow, so compare a short stretch
+        a = rng.uniform(-1, 1, 6)
+        obs, _, _, _, info = ours.step(a)
+        obs_ref, reward_ref, _, _, _ = ref.step(a)
+        np.testing.assert_allclose(obs, obs_ref, atol=1e-9)
+        assert info["ori_reward"] == pytest.approx(reward_ref, abs=1e-9)

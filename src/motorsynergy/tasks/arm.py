@@ -159,10 +159,11 @@ class ArmEnv(BodyEnv):
         self._wrist = np.arange(elbow + 1, len(names), dtype=np.intp)
         self._base, axes = TARGETS[self.target]
         self._axes = np.array(axes, dtype=np.intp)
-        for name, value in _REAL_ARM_INIT.items():
-            jid = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_JOINT, name)
-            if jid >= 0 and not vertical:
-                self.init_qpos[m.jnt_qposadr[jid]] = value
+        if body == "real_arm":
+            for name, value in _REAL_ARM_INIT.items():
+                jid = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_JOINT, name)
+                if jid >= 0:
+                    self.init_qpos[m.jnt_qposadr[jid]] = value
         self._t = 0.0
         self._target = np.array(self._base, dtype=np.float64)
         self._finish_init()

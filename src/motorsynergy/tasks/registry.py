@@ -273,13 +273,16 @@ def make(env_id: str, **overrides: Any) -> gym.Env:
 
     ``make("HalfCheetah-Energy0-v0")`` equals ``gymnasium.make("motorsynergy/HalfCheetah-Energy0-v0")``
     (a ``TimeLimit`` of 1000 steps around the env). ``make("HalfCheetah", joints=["bthigh", "fthigh"],
-    mass_scale=2, energy_weight=0.3)`` builds a variant without registering anything.
+    mass_scale=2, energy_weight=0.3)`` builds a variant without registering anything; a HalfCheetah
+    with ``joints`` gets the analysis agent ``HC<n>dof`` unless ``analysis_agent`` is given.
     """
     spec = resolve(env_id)
     name = f"{NAMESPACE}/{spec.env_id}"
     if spec.env_id not in ENV_SPECS:  # a family name: build from the base id's settings
         name = f"{NAMESPACE}/{FAMILIES[spec.env_id]}"
         overrides = {"env_id": spec.env_id} | overrides
+    if "joints" in overrides and "analysis_agent" not in overrides and spec.analysis_agent in ("HC", "HCheavy"):
+        overrides["analysis_agent"] = f"HC{len(overrides['joints'])}dof"  # the reference name of a reduced cheetah
     try:
         with warnings.catch_warnings():  # every version is a paper id, none is "out of date"
             warnings.filterwarnings("ignore", message=".*is out of date.*")
