@@ -121,6 +121,12 @@ def load_npz(path: str | os.PathLike[str], *, required: tuple[str, ...] = ()) ->
     path = Path(path)
     if not path.is_file():
         raise MotorsynergyError("file not found", where=str(path), fix="check the path or re-create it")
+    if not zipfile.is_zipfile(path):
+        raise MotorsynergyError(
+            "truncated or corrupt .npz file (not a zip archive)",
+            where=str(path),
+            fix="delete it and re-create it",
+        )
     try:
         with np.load(path, allow_pickle=False) as archive:
             arrays = {name: archive[name] for name in archive.files}
