@@ -372,3 +372,18 @@ def test_unknown_agent_lists_closest_keys():
         analysis_settings("HC", windoww=3)
     with pytest.raises(MotorsynergyError, match="fixed window needs length"):
         analysis_settings("HC", window="fixed")
+
+
+def test_synergy_imports_no_rl_or_simulation_code():
+    import subprocess
+    import sys
+
+    code = (
+        "import sys, motorsynergy.synergy, motorsynergy.synergy.tool\n"
+        "bad = [m for m in sys.modules if m.split('.')[0] in ('jax', 'mujoco', 'gymnasium', 'flax', 'optax')\n"
+        "       or m.startswith(('motorsynergy.rl', 'motorsynergy.tasks', 'motorsynergy.bodies',\n"
+        "                        'motorsynergy.rollouts'))]\n"
+        "assert not bad, bad\n"
+    )
+    result = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True)
+    assert result.returncode == 0, result.stderr
