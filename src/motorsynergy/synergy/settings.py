@@ -131,6 +131,9 @@ def _table() -> dict[str, AnalysisSettings]:
     rows += [_dist(a, 4, 6) for a in ("HC4dof", *(f"HC4dofv{v}" for v in range(2, 7)))]
     rows += [_dist(a, 3, 5) for a in ("HC3doff", "HC3dofb", "HC3dofv3", "HC3dofv4")]
     rows += [_dist(a, 2, 4) for a in ("HC2dof", *(f"HC2dofv{v}" for v in range(2, 6)))]
+    # Other joint subsets of the cheetah (motorsynergy's parametric HC<k>dof): obs = [qpos[1:], qvel], so
+    # the root x velocity qvel[0] sits at index k + 2.
+    rows += [_dist(f"HC{k}dof", k, k + 2) for k in (1, 3, 6)]
     rows += [_dist("FC", 12, 14)]
     rows += [_dist(a, 12, 14, grid=(100, 100, 1500)) for a in ("FC_sLT", "FC_sLG", "FC_sLGfblr")]
     # Paper 3: the heavy full cheetah at target speeds, 20:20:400.
