@@ -33,6 +33,7 @@ os.environ.setdefault("XLA_FLAGS", "--xla_cpu_multi_thread_eigen=false intra_op_
 from motorsynergy.experiments import Progress, analyze_run_stage, collect_run
 from motorsynergy.fileio import atomic_write_json
 from motorsynergy.rollouts import CollectConfig, make_env, reset_seeds_for
+from motorsynergy.rollouts.dispatch import prefer_sync_dispatch
 from motorsynergy.rundata import run_dir
 
 N_CHECKPOINTS = 30
@@ -100,6 +101,7 @@ def env_floor(envs: list) -> float:
 
 
 def main() -> int:
+    prefer_sync_dispatch()  # as `motorsynergy collect` does; the checkpoints are made in this process too
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n", 1)[0])
     parser.add_argument("--out", default="benchmarks/out/pipeline")
     parser.add_argument("--env", default="HalfCheetah-Energy0-v0")

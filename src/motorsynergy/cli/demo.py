@@ -27,7 +27,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         help="a small real experiment end to end: train -> collect -> analyze -> summarize (minutes)",
         description=__doc__.split("\n\n", 1)[0],
     )
-    parser.add_argument("--out", default="results", help="results folder (default results); writes <out>/demo/")
+    parser.add_argument("--out", default="results/demo", help="experiment folder to write (default results/demo)")
     parser.add_argument("--seeds", type=int, nargs="+", default=[1, 2], help="training seeds (default 1 2)")
     parser.add_argument("--epochs", type=int, default=20, help="training epochs of 1000 steps (default 20)")
     parser.add_argument("-v", "--verbose", action="store_true", help="also list work already done")

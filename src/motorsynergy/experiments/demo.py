@@ -12,7 +12,7 @@ while the synergy areas change with it.
 The same job as one command::
 
     motorsynergy run --env VA4dof-Energy0-v0 --seeds 1 2 --epochs 20 --checkpoint-every 2 \\
-        --hidden 64 64 --batch-size 128 --eval-episodes 0 --experiment demo --results DIR
+        --hidden 64 64 --batch-size 128 --eval-episodes 0 --experiment demo --results results
 """
 
 from __future__ import annotations
@@ -34,15 +34,16 @@ __all__ = ["DemoResult", "demo_config", "development_table", "run_demo"]
 def demo_config(
     out: str | os.PathLike[str], *, seeds: tuple[int, ...] = (1, 2), epochs: int = 20
 ) -> PipelineConfig:
-    """The demo experiment, written under ``<out>/demo/``."""
+    """The demo experiment; ``out`` is its experiment folder (runs under ``<out>/<env-id>/sac/seed-<k>``)."""
+    out = Path(out)
     return PipelineConfig(
         env_id="VA4dof-Energy0-v0",
         algo="sac",
         seeds=seeds,
         epochs=epochs,
         checkpoint_every=2,
-        experiment="demo",
-        results=str(out),
+        experiment=out.name,
+        results=str(out.parent),
         train_options={"batch_size": 128, "eval_episodes": 0},
         algo_options={"hidden": (64, 64)},
         collect=CollectConfig(n_episodes=10, n_steps=1000),
@@ -92,7 +93,7 @@ def run_demo(
     epochs: int = 20,
     progress: Progress | None = None,
 ) -> DemoResult:
-    """Run (or finish, or just re-print) the demo under ``<out>/demo/``; print how synergy developed."""
+    """Run (or finish, or just re-print) the demo in experiment folder ``out``; print how synergy developed."""
     progress = progress or Progress()
     config = demo_config(out, seeds=seeds, epochs=epochs)
     report = run_pipeline(config, progress=progress)
@@ -109,5 +110,17 @@ def run_demo(
             f"{int(last['epoch'])}) in {format_seconds(report.seconds)}",
         )
     summary = report.summary if isinstance(report.summary, Path) else None
+    if summary is not None and summary.is_file():
+        with open(summary, newline="") as handle:
+            for row in csv.DictReader(handle):
+                if row.get("Algorithms") == "SAC":
+                    progress.emit_line(
+                        "demo",
+                        "across seeds",
+                        "corr(SA, P) {corr SA_P mean}, corr(SA, E) {corr SA_E mean}, FSA {FSA mean}, "
+                        "DSA {DSA mean}, ASA {ASA mean}".format(
+                            **{k: f"{float(v):.3f}" for k, v in row.items() if k not in ("Agent", "Algorithms")}
+                        ),
+                    )
     progress.emit_line("demo", "files", f"runs under {config.experiment_dir}, summary {summary}")
     return DemoResult(report=report, table=table, summary=summary)

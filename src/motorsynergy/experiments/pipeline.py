@@ -17,6 +17,7 @@ it stopped.
 from __future__ import annotations
 
 import dataclasses
+import math
 import time
 from collections.abc import Mapping
 from dataclasses import dataclass, field
@@ -194,8 +195,12 @@ def _train_stage(config: PipelineConfig, progress: Progress, report: PipelineRep
             epoch = int(metrics.get("epoch", last[1] + 1))
             per_epoch = (now - last[0]) / max(epoch - last[1], 1)
             last[0], last[1] = now, epoch
-            score = metrics.get("eval/return_mean", metrics.get("train/return"))
-            shown = f"  return {float(score):.1f}" if score is not None and score == score else ""
+            shown = ""
+            for key, name in (("eval/return_mean", "eval return"), ("train/return", "train return")):
+                value = metrics.get(key)
+                if isinstance(value, (int, float)) and math.isfinite(value):
+                    shown = f"  {name} {float(value):.1f}"
+                    break
             progress.emit_line(
                 "train",
                 label,
