@@ -42,7 +42,7 @@ def _handler(args: argparse.Namespace) -> int:
         seeds=tuple(args.seeds),
         epochs=args.epochs,
         checkpoint_every=args.checkpoint_every,
-        experiment=args.experiment or args.env,
+        experiment=args.experiment,
         results=args.results,
         env_kwargs=args.env_kwargs,
         train_options=train_options,
@@ -71,7 +71,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     parser.add_argument("--epochs", type=int, required=True, help="training epochs per seed")
     parser.add_argument("--checkpoint-every", type=int, required=True, metavar="K",
                         help="epochs between checkpoints (the last epoch is always checkpointed)")
-    parser.add_argument("--experiment", default=None, help="experiment folder name (default: the env id)")
+    parser.add_argument("--experiment", default="default", help="experiment folder name (default: default)")
     parser.add_argument("--results", default="results", help="root folder of all experiments (default results)")
     parser.add_argument("--env-kwargs", type=_json_object, default={}, metavar="JSON",
                         help='env constructor overrides as a JSON object, e.g. \'{"energy_weight": 1.0}\'')

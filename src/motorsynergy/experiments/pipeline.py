@@ -16,7 +16,6 @@ it stopped.
 
 from __future__ import annotations
 
-import dataclasses
 import math
 import time
 from collections.abc import Mapping
@@ -244,7 +243,3 @@ def run_pipeline(config: PipelineConfig, *, progress: Progress | None = None) ->
     progress.emit_line("pipeline", config.experiment, f"done in {format_seconds(report.seconds)}")
     return report
 
-
-def replace(config: PipelineConfig, **changes: Any) -> PipelineConfig:
-    """A copy of ``config`` with some fields changed (validated again)."""
-    return dataclasses.replace(config, **changes)
