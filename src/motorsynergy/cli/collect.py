@@ -13,6 +13,12 @@ from pathlib import Path
 
 from motorsynergy.errors import MotorsynergyError
 
+_DESCRIPTION = (
+    "Deterministic, seeded rollouts of every checkpoint of a run (rollouts/<epoch>.npz). Checkpoints "
+    "already collected with the same settings are skipped; a missing, corrupt or stale file is reported "
+    "and collected again."
+)
+
 __all__ = ["find_runs", "register"]
 
 
@@ -49,7 +55,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     parser = subparsers.add_parser(
         "collect",
         help="deterministic rollouts of every checkpoint of a run (rollouts/<epoch>.npz)",
-        description=__doc__.split("\n\n", 1)[0],
+        description=_DESCRIPTION,
     )
     parser.add_argument("run", nargs="+", help="run folder(s), or experiment folder(s) holding runs")
     parser.add_argument("--every", type=int, default=1, metavar="K",

@@ -10,6 +10,12 @@ from __future__ import annotations
 
 import argparse
 
+_DESCRIPTION = (
+    "The README's main job: SAC on paper 2's 4-joint planar arm from two seeds, every checkpoint rolled "
+    "out, synergies measured and summarised (a few minutes on 2 cores). Run it again to finish an "
+    "interrupted demo or to re-print its results."
+)
+
 __all__ = ["register"]
 
 
@@ -25,7 +31,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     parser = subparsers.add_parser(
         "demo",
         help="a small real experiment end to end: train -> collect -> analyze -> summarize (minutes)",
-        description=__doc__.split("\n\n", 1)[0],
+        description=_DESCRIPTION,
     )
     parser.add_argument("--out", default="results/demo", help="experiment folder to write (default results/demo)")
     parser.add_argument("--seeds", type=int, nargs="+", default=[1, 2], help="training seeds (default 1 2)")

@@ -10,6 +10,11 @@ from __future__ import annotations
 import argparse
 import json
 
+_DESCRIPTION = (
+    "Train -> collect -> analyze -> summarize in one command. Run the same command again after an "
+    "interruption: finished work is skipped, the rest is done."
+)
+
 __all__ = ["register"]
 
 
@@ -63,7 +68,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     parser = subparsers.add_parser(
         "run",
         help="train -> collect -> analyze -> summarize in one command (resumable)",
-        description=__doc__.split("\n\n", 1)[0],
+        description=_DESCRIPTION,
     )
     parser.add_argument("--env", required=True, metavar="ID", help="env id, e.g. HalfCheetah-Energy0-v0")
     parser.add_argument("--algo", default="sac", help="algorithm (default sac)")
