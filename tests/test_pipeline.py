@@ -21,6 +21,7 @@ from test_rollouts_support import register_test_env
 pytest.importorskip("motorsynergy.rl", reason="the rl layer (issue 4) is not merged yet")
 pytest.importorskip("motorsynergy.synergy", reason="the synergy layer (issue 2) is not merged yet")
 
+from motorsynergy import MotorsynergyError
 from motorsynergy.cli import main
 from motorsynergy.experiments import PipelineConfig, Progress, run_pipeline
 from motorsynergy.rollouts import CollectConfig, collect_checkpoint
@@ -209,3 +210,11 @@ def test_run_command_finishes_the_pipeline(trained, tmp_path, capsys):
     printed = capsys.readouterr().out
     assert "[analyze]" in printed and "synergy.csv (1/1)" in printed
     assert all((run / "synergy.csv").is_file() for run in config.run_dirs())
+
+
+def test_a_run_trained_differently_is_never_retrained_over(trained, tmp_path):
+    config = _copy(trained, tmp_path)
+    changed = _config(Path(config.results), algo_options={"hidden": (32, 32)})
+    with pytest.raises(MotorsynergyError, match=r"trained with a different config: algo_config: .*16, 16.*32, 32"):
+        run_pipeline(changed, progress=Progress(None))
+    # more epochs with the same config resume the runs instead (not run here: it would train)
