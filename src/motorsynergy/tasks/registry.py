@@ -384,3 +384,6 @@ def _register_all(specs: Sequence[EnvSpec]) -> None:
 
 
 _register_all(list(ENV_SPECS.values()))
+# Gymnasium calls every version but the newest "out of date"; here a version is a paper's task (v4 = 3 m/s),
+# not a revision, so that warning is wrong for our namespace (and only for it).
+warnings.filterwarnings("ignore", message=rf".*environment {NAMESPACE}/.* is out of date.*")
