@@ -194,7 +194,7 @@ class AntEnv(BodyEnv):
 
         reward_ctrl = -self.ctrl_cost_weight * float(a @ a)
         reward_survive = 0.0 if healthy else -_UNHEALTHY_PENALTY
-        energy = float(np.abs(a) @ np.abs(dtheta))
+        energy, work = self._energy_and_work(a, dtheta)
         reward_energy = -self.energy_weight * energy
         info: dict[str, Any] = {"x_position": x_after, "forward_velocity": velocity}
         if self._squat:
@@ -217,7 +217,6 @@ class AntEnv(BodyEnv):
         info["reward_energy"] = reward_energy
         info["ori_reward"] = ori
         info["energy"] = energy
-        work = float(np.abs(self._gear * a * dtheta).sum())
         info["energy_work"] = work
         if not self._squat:
             self._work_sum += work

@@ -206,7 +206,7 @@ class ArmEnv(BodyEnv):
 
         sq = a * a
         reward_dist = -self.distance_reward_weight * distance
-        energy = float(np.abs(a) @ np.abs(dtheta))
+        energy, work = self._energy_and_work(a, dtheta)
         reward_energy = -self.energy_weight * energy
         info: dict[str, Any] = {"x_position": float(d.xpos[self._tip, 0]), "distance": distance,
                                 "pure_dist": -distance, "reward_dist": reward_dist}  # fmt: skip
@@ -226,6 +226,6 @@ class ArmEnv(BodyEnv):
         info["reward_energy"] = reward_energy
         info["ori_reward"] = ori
         info["energy"] = energy
-        info["energy_work"] = float(np.abs(self._gear * a * dtheta).sum())
+        info["energy_work"] = work
         info["applied_action"] = a
         return self._observation(), reward, False, False, info

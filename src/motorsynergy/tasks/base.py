@@ -125,6 +125,7 @@ class BodyEnv(gym.Env):
         self.joint_names = tuple(m.joint(i).name for i in joint_ids)
         self._qadr = m.jnt_qposadr[joint_ids].astype(np.intp)  # qpos address of each actuated joint
         self._gear = m.actuator_gear[:, 0].copy()
+        self._abs_gear = np.abs(self._gear)
         self._nu = int(m.nu)
         self._act_shape = (self._nu,)
         self.dt = float(m.opt.timestep) * self.frame_skip
@@ -200,7 +201,7 @@ class BodyEnv(gym.Env):
                 where=f"{self._env_id}.step",
                 fix="check the policy output; actions must be finite numbers in [-1, 1]",
             )
-        return np.clip(a, -1.0, 1.0)
+        return np.minimum(np.maximum(a, -1.0), 1.0)  # = np.clip, at half its call overhead
 
     def _simulate(self, applied: np.ndarray) -> np.ndarray:
         """Apply ``applied`` for ``frame_skip`` steps; return the change of the actuated joint angles."""
@@ -211,6 +212,15 @@ class BodyEnv(gym.Env):
         if self._physical_contacts:
             mujoco.mj_rnePostConstraint(self.model, data)
         return data.qpos[self._qadr] - before
+
+    def _energy_and_work(self, applied: np.ndarray, dtheta: np.ndarray) -> tuple[float, float]:
+        r"""The papers' energy proxy and the mechanical work of one step (:mod:`motorsynergy.tasks.energy`).
+
+        Both come from :math:`p_i = |a_i \Delta\theta_i|` (= :math:`|a_i||\Delta\theta_i|` exactly in
+        floating point): energy :math:`\sum_i p_i`, work :math:`\sum_i |g_i| p_i`.
+        """
+        p = np.abs(applied * dtheta)
+        return float(p.sum()), float(p @ self._abs_gear)
 
     def _contact_forces(self) -> np.ndarray:
         """``clip(cfrc_ext, -1, 1)`` of every body, (nbody, 6); zero in "reference" mode (spec §3.5)."""

@@ -207,8 +207,7 @@ class CheetahEnv(BodyEnv):
         # ALGO LOGIC: the signed reward terms, summed in info order (STYLE rule 8).
         reward_run = self.forward_reward_weight * run
         reward_ctrl = -self.ctrl_cost_weight * float(applied @ applied)
-        energy = float(np.abs(applied) @ np.abs(dtheta))
-        work = float(np.abs(self._gear * applied * dtheta).sum())
+        energy, work = self._energy_and_work(applied, dtheta)
         reward_energy = -self.energy_weight * energy
         self._work_sum += work
         info: dict[str, Any] = {

@@ -173,7 +173,7 @@ class SquatEnv(BodyEnv):
             "reward_energy": reward_energy,
             "ori_reward": ori,
             "energy": energy,
-            "energy_work": float(np.abs(self._gear * a * dtheta).sum()),
+            "energy_work": float(np.abs(a * dtheta) @ self._abs_gear),
             "applied_action": a,
         }
         self._steps += 1
