@@ -60,7 +60,8 @@ def test_env_runs_1000_steps(env_id):
     if domain in SPEC_SIZES:
         assert (task.n_joints, obs.shape[0]) == SPEC_SIZES[domain]
     assert env.action_space.shape == (task.n_joints,) and obs.shape == env.observation_space.shape
-    assert "x_position" in info
+    reset_keys = set(info)
+    assert "x_position" in reset_keys
     for step in range(1000):
         obs, reward, terminated, truncated, info = env.step(env.action_space.sample())
         assert not terminated
@@ -69,6 +70,7 @@ def test_env_runs_1000_steps(env_id):
         assert reward == sum(terms)  # exactly: the env sums its signed terms in info order
         assert info["energy"] >= 0.0
     assert np.all(np.isfinite(obs))
+    assert reset_keys <= set(info)  # reset() returns state keys that step() has too
     assert info["ori_reward"] == pytest.approx(reward - info["reward_energy"] - info.get("reward_min_effort", 0.0))
     assert info["applied_action"].shape == (task.n_joints,)
     if task.pure_reward_key is not None:

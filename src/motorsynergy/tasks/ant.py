@@ -166,10 +166,7 @@ class AntEnv(BodyEnv):
             self.data.mocap_pos[self._mocap] = self._target
 
     def _reset_info(self) -> dict[str, Any]:
-        info = {"x_position": float(self.data.qpos[0])}
-        if self._squat:
-            info["target"] = self._target.copy()
-        return info
+        return {"x_position": float(self.data.qpos[0])}
 
     def _observation(self, forces: np.ndarray | None = None) -> np.ndarray:
         d = self.data

@@ -185,7 +185,7 @@ class ArmEnv(BodyEnv):
             self.data.mocap_pos[self._mocap] = self._target
 
     def _reset_info(self) -> dict[str, Any]:
-        return {"x_position": float(self.data.xpos[self._tip, 0]), "target": self._target.copy()}
+        return {"x_position": float(self.data.xpos[self._tip, 0])}
 
     def _observation(self) -> np.ndarray:
         d = self.data
