@@ -201,6 +201,12 @@ def test_squat_target_toggles_every_75_steps():
     seen = [env.step(np.zeros(2))[4]["z_target"] for _ in range(160)]  # target used by each step's reward
     assert seen == [toggled_height(k, (0.25, 0.7)) for k in range(160)]
     assert seen[74] == 0.25 and seen[75] == 0.7 and seen[150] == 0.25
+    obs, _ = env.reset(seed=0)
+    u = env.unwrapped
+    phi = u.data.qpos[2]  # rooty pitch: the torso capsule's row 3 is (cos, 0, sin), see spec §3.3
+    np.testing.assert_allclose(obs[-4:-1], [math.cos(phi), 0.0, math.sin(phi)], atol=1e-12)
+    assert obs[-1] == pytest.approx(u.data.xpos[u.model.body("torso").id, 2] - 0.25)
+    assert make("HalfCheetahSquat2dof", horizontal_penalty_weight=0.0).observation_space.shape == (10,)
 
 
 def test_ant_squat_target_and_contact_options():

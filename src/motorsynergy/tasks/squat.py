@@ -29,6 +29,7 @@ class SquatEnv(BodyEnv):
     ## Observation Space
     ``[qpos[1:], qvel, R_torso[2, :], z_torso - z_target]``: 13 / 17 / 21 for 2 / 4 / 6 joints.
     ``R_torso`` is the rotation of the torso capsule geom; its third row is (cos φ, 0, sin φ).
+    As in the reference, the row is left out when ``horizontal_penalty_weight == 0`` (3 fewer entries).
 
     ## Rewards
     .. math::
@@ -138,8 +139,10 @@ class SquatEnv(BodyEnv):
 
     def _observation(self) -> np.ndarray:
         d = self.data
-        row = d.geom_xmat[self._torso_geom, 6:9]
-        return np.concatenate((d.qpos[1:], d.qvel, row, [d.xpos[self._torso_body, 2] - self._z_target]))
+        dz = [d.xpos[self._torso_body, 2] - self._z_target]
+        if self.horizontal_penalty_weight == 0.0:  # the reference left the torso row out without its penalty
+            return np.concatenate((d.qpos[1:], d.qvel, dz))
+        return np.concatenate((d.qpos[1:], d.qvel, d.geom_xmat[self._torso_geom, 6:9], dz))
 
     def step(self, action: Any):
         a = self._check_action(action)
