@@ -166,10 +166,7 @@ class AntEnv(BodyEnv):
             self.data.mocap_pos[self._mocap] = self._target
 
     def _reset_info(self) -> dict[str, Any]:
-        info = {"x_position": float(self.data.qpos[0])}
-        if self._squat:
-            info["target"] = self._target.copy()
-        return info
+        return {"x_position": float(self.data.qpos[0])}
 
     def _observation(self, forces: np.ndarray | None = None) -> np.ndarray:
         d = self.data
@@ -194,7 +191,7 @@ class AntEnv(BodyEnv):
 
         reward_ctrl = -self.ctrl_cost_weight * float(a @ a)
         reward_survive = 0.0 if healthy else -_UNHEALTHY_PENALTY
-        energy = float(np.abs(a) @ np.abs(dtheta))
+        energy, work = self._energy_and_work(a, dtheta)
         reward_energy = -self.energy_weight * energy
         info: dict[str, Any] = {"x_position": x_after, "forward_velocity": velocity}
         if self._squat:
@@ -217,7 +214,6 @@ class AntEnv(BodyEnv):
         info["reward_energy"] = reward_energy
         info["ori_reward"] = ori
         info["energy"] = energy
-        work = float(np.abs(self._gear * a * dtheta).sum())
         info["energy_work"] = work
         if not self._squat:
             self._work_sum += work
