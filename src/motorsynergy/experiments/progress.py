@@ -43,7 +43,11 @@ class Event:
 
 
 def format_seconds(seconds: float) -> str:
-    """``42 s``, ``3 min 05 s``, ``1 h 02 min``."""
+    """A duration for people: tenths below 10 s, then seconds, minutes, hours.
+
+    >>> [format_seconds(s) for s in (4.25, 42, 185, 3720)]
+    ['4.2 s', '42 s', '3 min 05 s', '1 h 02 min']
+    """
     seconds = max(0.0, float(seconds))
     if seconds < 60:
         return f"{seconds:.1f} s" if seconds < 10 else f"{seconds:.0f} s"

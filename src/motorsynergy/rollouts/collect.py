@@ -83,7 +83,11 @@ class CollectConfig:
 
 
 def reset_seeds_for(config: CollectConfig) -> np.ndarray:
-    """The reset seed of each episode: ``seed + i`` for ``i = 0..N-1``, shape ``(N,)``."""
+    """The reset seed of each episode: ``seed + i`` for ``i = 0..N-1``, shape ``(N,)``.
+
+    >>> reset_seeds_for(CollectConfig(n_episodes=3, seed=7)).tolist()
+    [7, 8, 9]
+    """
     return int(config.seed) + np.arange(int(config.n_episodes), dtype=np.int64)
 
 
