@@ -46,7 +46,11 @@ def _handler(args: argparse.Namespace) -> int:
     config = CollectConfig(n_episodes=args.episodes, n_steps=args.steps, seed=args.seed)
     progress = Progress(verbose=args.verbose)
     for target in args.run:
-        for run in find_runs(Path(target)):
+        runs = find_runs(Path(target))
+        for run in runs:
+            if len(runs) > 1 and not (run / "checkpoints").is_dir():  # e.g. imported reference data
+                progress.emit_line("collect", str(run), "no checkpoints (imported or not trained yet): skipped")
+                continue
             collect_run(run, config, every=args.every, epochs=args.epochs, progress=progress)
     return 0
 
