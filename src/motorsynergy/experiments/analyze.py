@@ -48,7 +48,8 @@ def resolve_settings(
             where=str(run / "run.json"),
             fix="pass the reference agent whose settings to use, e.g. --analysis-agent HC",
         )
-    return analysis_settings(agent, **dict(overrides or {}))
+    changes = {k: tuple(v) if isinstance(v, list) else v for k, v in dict(overrides or {}).items()}  # JSON lists
+    return analysis_settings(agent, **changes)
 
 
 def _settings_dict(settings: Any) -> Any:
