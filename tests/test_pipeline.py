@@ -218,3 +218,15 @@ def test_a_run_trained_differently_is_never_retrained_over(trained, tmp_path):
     with pytest.raises(MotorsynergyError, match=r"trained with a different config: algo_config: .*16, 16.*32, 32"):
         run_pipeline(changed, progress=Progress(None))
     # more epochs with the same config resume the runs instead (not run here: it would train)
+
+
+def test_collect_on_an_experiment_skips_runs_without_checkpoints(trained, tmp_path, capsys):
+    config = _copy(trained, tmp_path)
+    imported = config.experiment_dir / "VA-Energy0-v0" / "sac" / "seed-r1"
+    imported.mkdir(parents=True)
+    (imported / "run.json").write_text(json.dumps({"env_id": "VA-Energy0-v0", "status": "imported"}))
+    argv = ["collect", str(config.experiment_dir), "--episodes", "10", "--steps", "100", "--seed", "500"]
+    assert main(argv) == 0
+    printed = capsys.readouterr().out
+    assert "seed-r1  no checkpoints (imported or not trained yet): skipped" in printed
+    assert printed.count("(0 collected, 2 already done)") == 2

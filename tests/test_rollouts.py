@@ -110,3 +110,12 @@ def test_bad_policy_and_seeds_are_reported():
         rollout([make_cheetah()], rowwise_policy, np.array([0, 1]), 5)
     with pytest.raises(MotorsynergyError, match="n_episodes"):
         CollectConfig(n_episodes=0)
+
+
+def test_a_sync_vector_env_is_stepped_through_its_own_envs():
+    import gymnasium
+
+    vec = gymnasium.vector.SyncVectorEnv([make_cheetah, make_cheetah])
+    from_vector = rollout(vec, rowwise_policy, np.array([5, 6]), 15)
+    from_list = rollout([make_cheetah(), make_cheetah()], rowwise_policy, np.array([5, 6]), 15)
+    np.testing.assert_array_equal(from_vector.observations, from_list.observations)
