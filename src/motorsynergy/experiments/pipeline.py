@@ -145,6 +145,32 @@ def _differences(old: Mapping[str, Any], new: Mapping[str, Any]) -> list[str]:
     return [f"{k}: {old.get(k)!r} -> {new.get(k)!r}" for k in keys if old.get(k) != new.get(k)]
 
 
+def _epoch_reporter(progress: Progress, label: str, epochs: int, start_epoch: int) -> Any:
+    """A ``progress_fn(env_steps, metrics)`` for ``rl.train`` that reports each epoch and the time left."""
+    last = {"time": time.perf_counter(), "epoch": start_epoch}
+
+    def progress_fn(env_steps: int, metrics: Mapping[str, Any]) -> None:
+        now = time.perf_counter()
+        epoch = int(metrics.get("epoch", last["epoch"] + 1))
+        first = last["epoch"] == start_epoch  # includes compilation and warm-up: no estimate from it
+        per_epoch = (now - last["time"]) / max(epoch - last["epoch"], 1)
+        last.update(time=now, epoch=epoch)
+        shown = ""
+        for key, name in (("eval/return_mean", "eval return"), ("train/return", "train return")):
+            value = metrics.get(key)
+            if isinstance(value, (int, float)) and math.isfinite(value):
+                shown = f"  {name} {float(value):.1f}"
+                break
+        timing = (
+            f"{format_seconds(per_epoch)} with compilation and warm-up"
+            if first
+            else f"{format_seconds(per_epoch)}/epoch  ~{format_seconds((epochs - epoch) * per_epoch)} left"
+        )
+        progress.emit_line("train", label, f"epoch {epoch}/{epochs}{shown}  {timing}")
+
+    return progress_fn
+
+
 def _train_stage(config: PipelineConfig, progress: Progress, report: PipelineReport) -> None:
     from motorsynergy.rl import list_checkpoints, train
 
@@ -187,26 +213,7 @@ def _train_stage(config: PipelineConfig, progress: Progress, report: PipelineRep
     for epochs_done, seeds in sorted(groups.items()):
         started = time.perf_counter()
         label = f"{config.env_id}/{config.algo}/seed-" + ",".join(str(s) for s in seeds)
-        last = [started, epochs_done]
-
-        def progress_fn(env_steps: int, metrics: Mapping[str, Any], label: str = label, last: list = last) -> None:
-            now = time.perf_counter()
-            epoch = int(metrics.get("epoch", last[1] + 1))
-            per_epoch = (now - last[0]) / max(epoch - last[1], 1)
-            last[0], last[1] = now, epoch
-            shown = ""
-            for key, name in (("eval/return_mean", "eval return"), ("train/return", "train return")):
-                value = metrics.get(key)
-                if isinstance(value, (int, float)) and math.isfinite(value):
-                    shown = f"  {name} {float(value):.1f}"
-                    break
-            progress.emit_line(
-                "train",
-                label,
-                f"epoch {epoch}/{config.epochs}{shown}  {format_seconds(per_epoch)}/epoch"
-                f"  ~{format_seconds((int(config.epochs) - epoch) * per_epoch)} left",
-            )
-
+        progress_fn = _epoch_reporter(progress, label, int(config.epochs), epochs_done)
         # resume=True also starts fresh runs that have no checkpoint yet
         train(_train_config(config, tuple(seeds), resume=True), progress_fn=progress_fn)
         report.trained.extend(seeds)
