@@ -1,0 +1,119 @@
+"""The training-run configuration: what to train, for how long, where to write it.
+
+The algorithm's own hyper-parameters live in its config dataclass (``SACConfig``,
+``TD3Config``), held here as ``algo_config``. Every config is frozen and validated
+in ``__post_init__``; build one with :func:`default_config` (a fresh object each call)
+and change it with :func:`dataclasses.replace`.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from dataclasses import dataclass, field
+from typing import Any
+
+from motorsynergy.errors import MotorsynergyError
+
+__all__ = ["TrainConfig", "check_positive", "config_to_dict", "default_config"]
+
+
+def check_positive(where: str, **values: float) -> None:
+    """Raise :class:`MotorsynergyError` for the first value that is not > 0."""
+    for name, value in values.items():
+        if not value > 0:
+            raise MotorsynergyError(f"{name} must be > 0, got {value!r}", where=where,
+                                    fix=f"pass a positive {name}")
+
+
+@dataclass(frozen=True)
+class TrainConfig:
+    """One training command: env, algorithm, seeds, schedule, outputs."""
+
+    env_id: str = "HalfCheetah-v5"
+    """Environment id: a Gymnasium id, or a motorsynergy task id (made as ``motorsynergy/<id>``)."""
+    algo: str = "sac"
+    """Registered algorithm name (``motorsynergy.rl.registry.algorithm_names()``)."""
+    algo_config: Any = None
+    """The algorithm's frozen config; ``None`` means that algorithm's ``default_config()``."""
+    env_kwargs: dict[str, Any] = field(default_factory=dict)
+    """Keyword overrides passed to the env constructor."""
+    seeds: tuple[int, ...] = (1,)
+    """Seeds to train; several seeds train in one process with ``jax.vmap`` (one compile)."""
+    epochs: int = 3000
+    """Number of epochs (reference ``--total_epoch``)."""
+    epoch_length: int = 1000
+    """Env steps (= gradient steps) per epoch; also the longest training episode (reference max_path_length)."""
+    batch_size: int = 256
+    """Transitions per gradient step, drawn uniformly with replacement from the buffer."""
+    buffer_size: int = 1_000_000
+    """Replay capacity (FIFO ring)."""
+    warmup_steps: int | None = None
+    """Uniform-random env steps before the first epoch; ``None``: the algorithm's default (SAC 1000, TD3 10000)."""
+    eval_episodes: int = 3
+    """Deterministic evaluation episodes after each epoch (0 disables evaluation)."""
+    checkpoint_every: int = 100
+    """Epochs between checkpoints; the final epoch is always checkpointed."""
+    save_buffer: bool = False
+    """Store the replay buffer in each checkpoint, which makes ``resume`` bit-exact (costs disk)."""
+    results: str = "results"
+    """Root folder of all runs."""
+    experiment: str = "default"
+    """Experiment folder under ``results``."""
+    name: str | None = None
+    """Free label stored in ``run.json`` (the reference ``--exp-name``, e.g. ``HC_E0_r1``)."""
+    seed_batching: str = "auto"
+    """How several seeds share one process: ``"vmap"`` (``jax.vmap`` over the stacked learner states;
+    fastest on a GPU, but XLA's vectorised transcendental functions make the seeds differ from their
+    single-seed runs in the last float bits), ``"loop"`` (one compiled update called per seed; each
+    seed bit-equal to its single-seed run; as fast as vmap on a CPU, where the update is arithmetic
+    bound), or ``"auto"`` (``"loop"`` on CPU, ``"vmap"`` elsewhere)."""
+    resume: bool = False
+    """Continue from the last complete checkpoint of every seed instead of refusing an existing run."""
+
+    def __post_init__(self) -> None:
+        where = "training config"
+        check_positive(
+            where,
+            epochs=self.epochs,
+            epoch_length=self.epoch_length,
+            batch_size=self.batch_size,
+            buffer_size=self.buffer_size,
+            checkpoint_every=self.checkpoint_every,
+        )
+        if not self.seeds:
+            raise MotorsynergyError("seeds is empty", where=where, fix="pass at least one seed, e.g. --seeds 1")
+        if len(set(self.seeds)) != len(self.seeds):
+            raise MotorsynergyError(f"seeds repeat: {list(self.seeds)}", where=where, fix="list each seed once")
+        if any(int(s) != s or s < 0 for s in self.seeds):
+            raise MotorsynergyError(f"seeds must be integers >= 0, got {list(self.seeds)}", where=where)
+        if self.seed_batching not in ("auto", "vmap", "loop"):
+            raise MotorsynergyError(f"seed_batching must be auto, vmap or loop, got {self.seed_batching!r}",
+                                    where=where, fix="--seed-batching auto")
+        if self.warmup_steps is not None and self.warmup_steps < 0:
+            raise MotorsynergyError(f"warmup_steps must be >= 0, got {self.warmup_steps}", where=where)
+        if self.eval_episodes < 0:
+            raise MotorsynergyError(f"eval_episodes must be >= 0, got {self.eval_episodes}", where=where)
+        if self.batch_size > self.buffer_size:
+            raise MotorsynergyError(
+                f"batch_size {self.batch_size} exceeds buffer_size {self.buffer_size}",
+                where=where,
+                fix="raise --buffer-size or lower --batch-size",
+            )
+
+
+def default_config(**overrides: Any) -> TrainConfig:
+    """A fresh :class:`TrainConfig` with the reference defaults, changed by ``overrides``."""
+    return TrainConfig(**overrides)
+
+
+def config_to_dict(config: Any) -> dict[str, Any]:
+    """A JSON-ready dict of a (nested) config dataclass."""
+    out: dict[str, Any] = {}
+    for f in dataclasses.fields(config):
+        value = getattr(config, f.name)
+        if dataclasses.is_dataclass(value):
+            value = config_to_dict(value)
+        elif isinstance(value, tuple):
+            value = list(value)
+        out[f.name] = value
+    return out

@@ -1,0 +1,94 @@
+"""Making environments through the Gymnasium API only (the rl layer knows no body).
+
+``make_env(env_id)`` uses ``gymnasium.make(env_id)`` when the id is registered; otherwise it
+imports ``motorsynergy.tasks`` (which registers the ``motorsynergy/<id>`` ids) and makes
+``motorsynergy/<id>``. Actions are always exchanged in [-1, 1] and mapped to the env's bounds
+here, as the reference's ``NormalizeActionWrapper`` did (affine map, then clip).
+"""
+
+from __future__ import annotations
+
+import difflib
+import importlib
+from dataclasses import dataclass
+from typing import Any
+
+import gymnasium
+import numpy as np
+
+from motorsynergy.errors import MotorsynergyError
+
+__all__ = ["EnvSpec", "describe_env", "make_env", "reset_seed", "to_env_action"]
+
+
+def _registered(env_id: str) -> bool:
+    return env_id in gymnasium.registry
+
+
+def resolve_env_id(env_id: str) -> str:
+    """The id to pass to ``gymnasium.make``: ``env_id`` itself or ``motorsynergy/<env_id>``."""
+    if _registered(env_id):
+        return env_id
+    try:
+        importlib.import_module("motorsynergy.tasks")
+    except ImportError:
+        pass
+    if _registered(f"motorsynergy/{env_id}"):
+        return f"motorsynergy/{env_id}"
+    close = difflib.get_close_matches(env_id, [str(k) for k in gymnasium.registry], n=5, cutoff=0.5)
+    raise MotorsynergyError(
+        f"unknown environment id {env_id!r}",
+        where="--env",
+        fix=f"use a registered id; closest: {close}" if close else "use a Gymnasium or motorsynergy task id",
+    )
+
+
+def make_env(env_id: str, env_kwargs: dict[str, Any] | None = None) -> gymnasium.Env:
+    """Build one environment; the action space must be a bounded 1-D Box, the observation a 1-D Box."""
+    env = gymnasium.make(resolve_env_id(env_id), **(env_kwargs or {}))
+    act, obs = env.action_space, env.observation_space
+    if not isinstance(act, gymnasium.spaces.Box) or len(act.shape) != 1 or not np.all(np.isfinite(act.low)):
+        raise MotorsynergyError(f"action space must be a bounded 1-D Box, got {act}", where=env_id,
+                                fix="SAC/TD3 need continuous bounded actions")
+    if not isinstance(obs, gymnasium.spaces.Box) or len(obs.shape) != 1:
+        raise MotorsynergyError(f"observation space must be a 1-D Box, got {obs}", where=env_id,
+                                fix="flatten the observation with gymnasium.wrappers.FlattenObservation")
+    return env
+
+
+@dataclass(frozen=True)
+class EnvSpec:
+    """What the learner needs to know about an env."""
+
+    obs_dim: int
+    act_dim: int
+    action_low: tuple[float, ...]
+    action_high: tuple[float, ...]
+    analysis_agent: str | None
+
+
+def describe_env(env: gymnasium.Env) -> EnvSpec:
+    """Dimensions, bounds and (for motorsynergy tasks) the synergy analysis agent of ``env``."""
+    task_info = getattr(env.unwrapped, "task_info", None)
+    return EnvSpec(
+        obs_dim=int(env.observation_space.shape[0]),
+        act_dim=int(env.action_space.shape[0]),
+        action_low=tuple(float(x) for x in env.action_space.low),
+        action_high=tuple(float(x) for x in env.action_space.high),
+        analysis_agent=getattr(task_info, "analysis_agent", None),
+    )
+
+
+def to_env_action(action: np.ndarray, spec: EnvSpec) -> np.ndarray:
+    r"""Map a policy action :math:`a \in [-1, 1]` to the env bounds: :math:`l + (a + 1)(h - l)/2`, clipped."""
+    low, high = np.asarray(spec.action_low), np.asarray(spec.action_high)
+    return np.clip(low + (np.asarray(action, np.float64) + 1.0) * 0.5 * (high - low), low, high)
+
+
+def reset_seed(seed: int, stream: int, counter: int) -> int:
+    """A deterministic env reset seed for episode ``counter`` of ``stream`` (0 train, 1 eval) of a run seed.
+
+    Every reset is seeded, so an episode never depends on how many resets came before in
+    this process: a resumed run replays exactly the episodes of an uninterrupted one.
+    """
+    return int(np.random.SeedSequence([int(seed), int(stream), int(counter)]).generate_state(1)[0])

@@ -1,0 +1,498 @@
+"""The training loop: envs and the replay buffer on the host, one jitted learner step per env step.
+
+This is the impure edge (STYLE rule 3). Per env step the host does: step every seed's env,
+insert the transitions, gather one batch per seed, then one call of the jitted
+``step_fn(state, batch, obs) -> (state, metrics, action)``, which runs the algorithm's pure
+update and then draws the next exploration action with the *updated* policy (so each env
+step costs one dispatch). Seeds are a leading axis of the learner state, mapped with
+``jax.vmap``: one compile for any number of seeds, and each seed equals its single-seed run.
+
+Episodes and determinism. Every env reset is seeded from ``(seed, stream, episode counter)``
+(:func:`~motorsynergy.rl.common.envs.reset_seed`), and a training episode ends at the env's own
+end or at the end of the warm-up / the epoch, whichever comes first (the reference set the
+episode horizon to the epoch length, so for its never-terminating envs both rules agree).
+Checkpoints are therefore taken where no episode is in flight, and a checkpoint holds
+everything the future depends on: learner state (its key included), host generators, counters
+and, with ``save_buffer``, the buffer. A resumed run then replays an uninterrupted one bit
+for bit on the CPU.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+import signal
+import threading
+import time
+from collections.abc import Callable
+from pathlib import Path
+from typing import Any
+
+import jax
+import jax.numpy as jnp
+import numpy as np
+
+from motorsynergy.errors import MotorsynergyError
+from motorsynergy.fileio import atomic_write_json, read_json
+from motorsynergy.rl.common.buffer import Batch, ReplayBuffer
+from motorsynergy.rl.common.checkpoint import (
+    flatten_tree,
+    list_checkpoints,
+    read_checkpoint_meta,
+    read_verified_npz,
+    unflatten_like,
+    versions,
+    write_checkpoint,
+)
+from motorsynergy.rl.common.config import TrainConfig, config_to_dict
+from motorsynergy.rl.common.envs import EnvSpec, describe_env, make_env, reset_seed, to_env_action
+from motorsynergy.rl.common.progress import ProgressLog
+from motorsynergy.rl.registry import Algorithm, get_algorithm
+from motorsynergy.rundata import run_dir
+
+__all__ = ["Trainer", "train"]
+
+ProgressFn = Callable[[int, dict[str, Any]], None]
+_TRAIN_STREAM, _EVAL_STREAM = 0, 1
+
+
+def _now() -> str:
+    return time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime())
+
+
+class Trainer:
+    """One training command: ``len(config.seeds)`` independent agents stepped in lock-step.
+
+    Parameters
+    ----------
+    config : TrainConfig
+        What to train; ``config.resume`` continues from the last checkpoint all seeds share.
+    """
+
+    def __init__(self, config: TrainConfig) -> None:
+        self.config = config
+        self.algorithm: Algorithm = get_algorithm(config.algo)
+        algo_config = config.algo_config if config.algo_config is not None else self.algorithm.config_type()
+        if not isinstance(algo_config, self.algorithm.config_type):
+            raise MotorsynergyError(
+                f"algo_config is a {type(algo_config).__name__}, expected {self.algorithm.config_type.__name__}",
+                where="training config", fix=f"build it with the {config.algo} config factory")
+        self.algo_config = algo_config
+        self.warmup_steps = algo_config.warmup_steps if config.warmup_steps is None else config.warmup_steps
+        self.seeds = tuple(int(s) for s in config.seeds)
+        self.runs = [run_dir(config.results, config.experiment, config.env_id, config.algo, s) for s in self.seeds]
+        # envs (host)
+        self.envs = [make_env(config.env_id, config.env_kwargs) for _ in self.seeds]
+        self.eval_envs = [[make_env(config.env_id, config.env_kwargs) for _ in range(config.eval_episodes)]
+                          for _ in self.seeds]
+        self.spec: EnvSpec = describe_env(self.envs[0])
+        n = len(self.seeds)
+        self.buffer = ReplayBuffer(n, config.buffer_size, self.spec.obs_dim, self.spec.act_dim)
+        self.rngs = [np.random.default_rng([s, 7]) for s in self.seeds]
+        self.episodes = np.zeros(n, np.int64)  # training episodes started so far, per seed
+        self.epoch = 0
+        self.env_steps = 0
+        self.train_steps = 0
+        self.wall_time_s = 0.0
+        # learner (device): seeds stacked on a leading axis
+        init = self.algorithm.init_state
+        states = [init(algo_config, self.spec.obs_dim, self.spec.act_dim, jax.random.PRNGKey(s))
+                  for s in self.seeds]
+        mode = config.seed_batching
+        self.vmapped = mode == "vmap" or (mode == "auto" and jax.default_backend() != "cpu")
+        self._template = states[0]
+        self._set_states(states)
+        self._build_functions()
+        self.logs = [ProgressLog(run / "progress.csv", self.metric_names) for run in self.runs]
+        self._interrupted = False
+
+    # -- jitted functions ----------------------------------------------------------------------
+    def _build_functions(self) -> None:
+        act_dim = self.spec.act_dim
+        update = self.algorithm.make_update(self.algo_config, act_dim)
+        explore = self.algorithm.make_explore(self.algo_config, act_dim)
+        policy_apply, _ = self.algorithm.make_policy_apply(self.algo_config, act_dim)
+        field = self.algorithm.policy_field
+
+        def step_one(state: Any, batch: Batch, obs: jax.Array) -> tuple[Any, dict, jax.Array]:
+            key, k_update, k_act = jax.random.split(state.key, 3)
+            state, metrics = update(state.replace(key=key), batch, k_update)
+            return state, metrics, explore(state, obs[None], k_act)[0]
+
+        def act_one(state: Any, obs: jax.Array) -> tuple[Any, jax.Array]:
+            key, k_act = jax.random.split(state.key)
+            state = state.replace(key=key)
+            return state, explore(state, obs[None], k_act)[0]
+
+        def eval_one(state: Any, obs: jax.Array) -> jax.Array:
+            return policy_apply(getattr(state, field), obs)
+
+        if self.vmapped:
+            self.step_fn = jax.jit(jax.vmap(step_one), donate_argnums=0)
+            self.act_fn = jax.jit(jax.vmap(act_one), donate_argnums=0)
+            self.eval_fn = jax.jit(jax.vmap(eval_one))
+        else:
+            self.step_fn = jax.jit(step_one, donate_argnums=0)
+            self.act_fn = jax.jit(act_one, donate_argnums=0)
+            self.eval_fn = jax.jit(eval_one)
+        dummy = Batch(*(np.zeros((1, 1, *shape), np.float32) for shape in (
+            (self.spec.obs_dim,), (act_dim,), (), (self.spec.obs_dim,), ())))
+        metrics_shape = jax.eval_shape(update, self._template, jax.tree.map(lambda x: x[0], dummy),
+                                       jax.random.PRNGKey(0))[1]
+        self.metric_names = sorted(metrics_shape)
+
+    # -- seeds: one stacked state (vmap) or a list of states (loop) ----------------------------
+    def _set_states(self, states: list[Any]) -> None:
+        self.state = jax.tree.map(lambda *xs: jnp.stack(xs), *states) if self.vmapped else list(states)
+
+    def states(self) -> list[Any]:
+        """The learner state of each seed (host copies)."""
+        host = jax.device_get(self.state)
+        if self.vmapped:
+            return [jax.tree.map(lambda x, k=k: x[k], host) for k in range(len(self.seeds))]
+        return list(host)
+
+    def _act(self, obs: np.ndarray) -> np.ndarray:
+        if self.vmapped:
+            self.state, action = self.act_fn(self.state, obs)
+            return np.asarray(action)
+        out = [self.act_fn(st, o) for st, o in zip(self.state, obs, strict=True)]
+        self.state = [o[0] for o in out]
+        return np.stack([np.asarray(o[1]) for o in out])
+
+    def _learn(self, batch: Batch, obs: np.ndarray) -> tuple[Any, np.ndarray]:
+        if self.vmapped:
+            self.state, metrics, action = self.step_fn(self.state, batch, obs)
+            return metrics, np.asarray(action)
+        out = [self.step_fn(st, Batch(*(x[k] for x in batch)), obs[k]) for k, st in enumerate(self.state)]
+        self.state = [o[0] for o in out]
+        return [o[1] for o in out], np.stack([np.asarray(o[2]) for o in out])
+
+    def _stack_metrics(self, per_step: list[Any]) -> dict[str, np.ndarray]:
+        """``{name: (n_steps, n_seeds)}`` from the per-step metrics of :meth:`_learn`."""
+        host = jax.device_get(per_step)
+        if self.vmapped:
+            return {name: np.stack([m[name] for m in host]) for name in self.metric_names}
+        return {name: np.array([[m[k][name] for k in range(len(self.seeds))] for m in host])
+                for name in self.metric_names}
+
+    def _eval_actions(self, obs: np.ndarray) -> np.ndarray:
+        if self.vmapped:
+            return np.asarray(self.eval_fn(self.state, obs))
+        return np.stack([np.asarray(self.eval_fn(st, o)) for st, o in zip(self.state, obs, strict=True)])
+
+    # -- run folder ----------------------------------------------------------------------------
+    def _run_json(self, k: int, status: str, **extra: Any) -> dict[str, Any]:
+        cfg = config_to_dict(self.config)
+        cfg["algo_config"] = config_to_dict(self.algo_config)
+        return {
+            "env_id": self.config.env_id, "env_kwargs": dict(self.config.env_kwargs), "algo": self.config.algo,
+            "seed": self.seeds[k], "analysis_agent": self.spec.analysis_agent, "status": status,
+            "name": self.config.name, "experiment": self.config.experiment, "config": cfg,
+            "algo_config": cfg["algo_config"], "warmup_steps": self.warmup_steps,
+            "seeds_in_process": list(self.seeds), "versions": versions(), "epoch": self.epoch,
+            "env_steps": self.env_steps, "train_steps": self.train_steps, "wall_time_s": self.wall_time_s,
+            "updated_at": _now(), **extra,
+        }
+
+    def _write_run_json(self, status: str, **extra: Any) -> None:
+        for k, run in enumerate(self.runs):
+            path = run / "run.json"
+            started = None
+            if path.is_file():
+                try:
+                    started = read_json(path).get("started_at")
+                except MotorsynergyError:
+                    started = None
+            atomic_write_json(path, self._run_json(k, status, started_at=started or _now(), **extra))
+
+    def _checkpoint_meta(self, k: int) -> dict[str, Any]:
+        return {
+            "algo": self.config.algo, "env_id": self.config.env_id, "env_kwargs": dict(self.config.env_kwargs),
+            "obs_dim": self.spec.obs_dim, "act_dim": self.spec.act_dim,
+            "action_low": list(self.spec.action_low), "action_high": list(self.spec.action_high),
+            "algo_config": config_to_dict(self.algo_config), "seed": self.seeds[k],
+            "train": {"batch_size": self.config.batch_size, "buffer_size": self.config.buffer_size,
+                      "epoch_length": self.config.epoch_length, "warmup_steps": self.warmup_steps,
+                      "eval_episodes": self.config.eval_episodes},
+            "counters": {"env_steps": self.env_steps, "train_steps": self.train_steps,
+                         "episodes": int(self.episodes[k]), "wall_time_s": self.wall_time_s},
+            "host_rng": self.rngs[k].bit_generator.state, "has_buffer": self.config.save_buffer,
+            "versions": versions(),
+        }
+
+    def save_checkpoint(self) -> list[Path]:
+        """Write checkpoint ``self.epoch`` for every seed (each folder atomically)."""
+        states = self.states()
+        paths = []
+        for k, run in enumerate(self.runs):
+            state_k = states[k]
+            arrays = {"policy": flatten_tree(getattr(state_k, self.algorithm.policy_field)),
+                      "learner": flatten_tree(state_k)}
+            if self.config.save_buffer:
+                buf = self.buffer.state_arrays()
+                arrays["buffer"] = {name: (v[k : k + 1] if v.ndim >= 2 else v) for name, v in buf.items()}
+            paths.append(write_checkpoint(run, self.epoch, self._checkpoint_meta(k), arrays))
+        return paths
+
+    def _check_fresh(self) -> None:
+        for run in self.runs:
+            if list_checkpoints(run) or (run / "progress.csv").exists():
+                raise MotorsynergyError("a run already exists here", where=str(run),
+                                        fix="pass --resume to continue it, or choose another --experiment")
+
+    def restore(self) -> bool:
+        """Load the newest checkpoint every seed has; return False when there is none."""
+        per_seed = [dict(list_checkpoints(run)) for run in self.runs]
+        common = set(per_seed[0]).intersection(*per_seed[1:]) if per_seed else set()
+        if not common:
+            if any(per_seed):
+                raise MotorsynergyError("the seeds share no checkpoint epoch", where=str(self.runs[0].parent),
+                                        fix="resume the seeds separately (one --seed each)")
+            return False
+        epoch = max(common)
+        metas, learners, buffers = [], [], []
+        want = self._checkpoint_meta(0)
+        for k in range(len(self.runs)):
+            folder = per_seed[k][epoch]
+            meta = read_checkpoint_meta(folder)
+            for key in ("algo", "env_id", "obs_dim", "act_dim", "algo_config", "train"):
+                if meta.get(key) != want[key]:
+                    raise MotorsynergyError(
+                        f"checkpoint {key} {meta.get(key)!r} differs from this command's {want[key]!r}",
+                        where=str(folder), fix="resume with the same options the run was started with")
+            # verify and load everything before touching any state
+            learners.append(unflatten_like(self._template, read_verified_npz(folder, meta, "learner"),
+                                           where=str(folder / "learner.npz")))
+            buffers.append(read_verified_npz(folder, meta, "buffer") if meta.get("has_buffer") else None)
+            metas.append(meta)
+        have_buffer = all(b is not None for b in buffers)
+        if have_buffer:
+            merged = {name: (np.concatenate([b[name] for b in buffers]) if buffers[0][name].ndim >= 2
+                             else buffers[0][name]) for name in buffers[0]}
+            if len({(int(b["size"]), int(b["pointer"])) for b in buffers}) != 1:
+                raise MotorsynergyError("the seeds' buffers disagree in size", where=str(self.runs[0].parent))
+            self.buffer.load_state_arrays(merged, where=str(per_seed[0][epoch] / "buffer.npz"))
+        self._set_states([jax.tree.map(jnp.asarray, x) for x in learners])
+        for k, meta in enumerate(metas):
+            self.rngs[k].bit_generator.state = meta["host_rng"]
+            self.episodes[k] = meta["counters"]["episodes"]
+        counters = metas[0]["counters"]
+        self.epoch, self.env_steps = epoch, int(counters["env_steps"])
+        self.train_steps, self.wall_time_s = int(counters["train_steps"]), float(counters["wall_time_s"])
+        for log in self.logs:
+            log.keep_until(epoch)
+        return True
+
+    # -- env stepping --------------------------------------------------------------------------
+    def _reset_train(self, k: int) -> np.ndarray:
+        obs, _ = self.envs[k].reset(seed=reset_seed(self.seeds[k], _TRAIN_STREAM, int(self.episodes[k])))
+        self.episodes[k] += 1
+        return np.asarray(obs, np.float32)
+
+    def _collect(self, n_steps: int, learn: bool) -> tuple[list[list[float]], list[dict]]:
+        """``n_steps`` env steps per seed (uniform actions, or learning with one update per step).
+
+        Starts fresh episodes and ends them all at the last step. Returns the returns of the
+        episodes that ended, per seed, and the per-step metrics (device arrays).
+        """
+        n = len(self.seeds)
+        spec = self.spec
+        obs = np.stack([self._reset_train(k) for k in range(n)])
+        returns: list[list[float]] = [[] for _ in range(n)]
+        running = np.zeros(n)
+        metrics: list[dict] = []
+        action = None
+        if learn:
+            action = self._act(obs)
+        for t in range(n_steps):
+            if learn:
+                action_np = action
+            else:
+                action_np = np.stack([rng.uniform(-1.0, 1.0, spec.act_dim) for rng in self.rngs])
+                action_np = action_np.astype(np.float32)
+            next_obs = np.empty_like(obs)
+            reward = np.empty(n, np.float32)
+            terminal = np.empty(n, np.float32)
+            ended = []
+            for k, env in enumerate(self.envs):
+                o, r, term, trunc, _ = env.step(to_env_action(action_np[k], spec))
+                next_obs[k], reward[k], terminal[k] = o, r, float(term)
+                running[k] += r
+                if term or trunc:
+                    ended.append(k)
+            self.buffer.add(obs, action_np, reward, next_obs, terminal)
+            last = t == n_steps - 1
+            for k in range(n) if last else ended:
+                returns[k].append(float(running[k]))
+                running[k] = 0.0
+            obs = next_obs
+            if not last:
+                for k in ended:
+                    obs[k] = self._reset_train(k)
+            self.env_steps += 1
+            if learn:
+                batch = self.buffer.sample(self.rngs, self.config.batch_size)
+                step_metrics, action = self._learn(batch, obs)
+                metrics.append(step_metrics)
+                self.train_steps += 1
+        return returns, metrics
+
+    def evaluate(self) -> list[dict[str, float]]:
+        """Deterministic episodes on the eval envs, reset with seeds of stream 1 (one set per epoch)."""
+        n_eval = self.config.eval_episodes
+        nan = float("nan")
+        if n_eval == 0:
+            return [{} for _ in self.seeds]
+        n = len(self.seeds)
+        obs = np.zeros((n, n_eval, self.spec.obs_dim), np.float32)
+        for k in range(n):
+            for i, env in enumerate(self.eval_envs[k]):
+                seed = reset_seed(self.seeds[k], _EVAL_STREAM, self.epoch * n_eval + i)
+                obs[k, i] = env.reset(seed=seed)[0]
+        active = np.ones((n, n_eval), bool)
+        sums = {key: np.zeros((n, n_eval)) for key in ("reward", "ori_reward", "energy", "length")}
+        seen = {"ori_reward": False, "energy": False}
+        for _ in range(self.config.epoch_length):
+            actions = self._eval_actions(obs)
+            for k in range(n):
+                for i, env in enumerate(self.eval_envs[k]):
+                    if not active[k, i]:
+                        continue
+                    o, r, term, trunc, info = env.step(to_env_action(actions[k, i], self.spec))
+                    obs[k, i] = o
+                    sums["reward"][k, i] += r
+                    sums["length"][k, i] += 1
+                    for key in seen:
+                        if key in info:
+                            seen[key] = True
+                            sums[key][k, i] += float(info[key])
+                    if term or trunc:
+                        active[k, i] = False
+            if not active.any():
+                break
+        out = []
+        for k in range(n):
+            out.append({
+                "eval/return_mean": float(sums["reward"][k].mean()),
+                "eval/return_std": float(sums["reward"][k].std()),
+                "eval/ori_return_mean": float(sums["ori_reward"][k].mean()) if seen["ori_reward"] else nan,
+                "eval/energy_mean": float(sums["energy"][k].mean()) if seen["energy"] else nan,
+                "eval/length_mean": float(sums["length"][k].mean()),
+            })
+        return out
+
+    # -- the loop ------------------------------------------------------------------------------
+    def _check_finite(self, metrics: dict[str, np.ndarray]) -> None:
+        """Stop on a non-finite loss or parameter, naming the seed, epoch and step.
+
+        Metrics in ``Algorithm.sparse_metrics`` are NaN on steps that skip that update
+        (standard TD3's delayed actor); for them only infinities count.
+        """
+        states = self.states()
+        for k, seed in enumerate(self.seeds):
+            problem = None
+            for name, values in metrics.items():
+                col = values[:, k]
+                bad = np.isinf(col) if name in self.algorithm.sparse_metrics else ~np.isfinite(col)
+                if bad.any():
+                    problem = f"non-finite {name} at epoch {self.epoch + 1}, step {int(np.argmax(bad))}"
+                    break
+            if problem is None and not all(np.all(np.isfinite(x)) for x in jax.tree.leaves(states[k])
+                                           if np.issubdtype(x.dtype, np.floating)):
+                problem = f"non-finite parameters after epoch {self.epoch + 1}"
+            if problem is not None:
+                done = list_checkpoints(self.runs[k])
+                last = str(done[-1][1]) if done else "none (no checkpoint yet)"
+                raise MotorsynergyError(
+                    f"{problem} of seed {seed}; training stopped, last good checkpoint kept: {last}",
+                    where=str(self.runs[k]),
+                    fix="lower the learning rates or check the env's rewards for NaN/inf, then --resume")
+
+    def run(self, progress_fn: ProgressFn | None = None) -> list[Path]:
+        """Train to ``config.epochs``; return the run folders (one per seed)."""
+        cfg = self.config
+        resumed = False
+        if cfg.resume:
+            resumed = self.restore()
+        else:
+            self._check_fresh()
+        if self.epoch >= cfg.epochs:
+            self._write_run_json("complete")
+            return self.runs
+        self._write_run_json("running", resumed_from_epoch=self.epoch if resumed else None)
+        handler_installed = self._install_sigint()
+        try:
+            while self.epoch < cfg.epochs:
+                self._epoch(progress_fn)
+                final = self.epoch == cfg.epochs
+                if final or self.epoch % cfg.checkpoint_every == 0 or self._interrupted:
+                    self.save_checkpoint()
+                if self._interrupted and not final:
+                    self._write_run_json("interrupted")
+                    raise KeyboardInterrupt(f"interrupted; resumable checkpoint written at epoch {self.epoch}")
+        except MotorsynergyError as exc:
+            self._write_run_json("failed", error=str(exc))
+            raise
+        finally:
+            if handler_installed:
+                signal.signal(signal.SIGINT, signal.default_int_handler)
+        self._write_run_json("complete")
+        return self.runs
+
+    def _install_sigint(self) -> bool:
+        if threading.current_thread() is not threading.main_thread():
+            return False
+
+        def on_sigint(signum: int, frame: Any) -> None:
+            self._interrupted = True
+            print("\nmotorsynergy train: Ctrl-C: finishing this epoch, then writing a resumable checkpoint "
+                  "(Ctrl-C again aborts without it)", flush=True)
+            signal.signal(signal.SIGINT, signal.default_int_handler)
+
+        signal.signal(signal.SIGINT, on_sigint)
+        return True
+
+    def _epoch(self, progress_fn: ProgressFn | None) -> None:
+        cfg = self.config
+        t0 = time.perf_counter()
+        if self.buffer.size == 0 and self.warmup_steps > 0:  # fresh run, or resumed without a saved buffer
+            self._collect(self.warmup_steps, learn=False)
+        t_train = time.perf_counter()
+        returns, step_metrics = self._collect(cfg.epoch_length, learn=True)
+        stacked = self._stack_metrics(step_metrics)
+        t_eval = time.perf_counter()
+        self._check_finite(stacked)
+        self.epoch += 1
+        evals = self.evaluate()
+        t_end = time.perf_counter()
+        self.wall_time_s += t_end - t0
+        sps = cfg.epoch_length / max(t_eval - t_train, 1e-9)
+        summary: dict[str, Any] = {"epoch": self.epoch, "epochs": cfg.epochs, "env_steps": self.env_steps,
+                                   "train/sps": sps * len(self.seeds)}
+        for k, log in enumerate(self.logs):
+            row: dict[str, Any] = {
+                "epoch": self.epoch, "env_steps": self.env_steps, "train_steps": self.train_steps,
+                "wall_time_s": self.wall_time_s, "time/epoch_s": t_end - t0, "time/eval_s": t_end - t_eval,
+                "train/sps": sps, "train/return": float(np.mean(returns[k])) if returns[k] else math.nan,
+                "train/episodes": len(returns[k]), **evals[k],
+            }
+            for name, values in stacked.items():
+                col = values[:, k]
+                row[f"train/{name}"] = float(np.nanmean(col)) if np.isfinite(col).any() else math.nan
+            log.append(row)
+            for key in ("train/return", "eval/return_mean"):
+                summary.setdefault(key, []).append(row.get(key, math.nan))
+        if progress_fn is not None:
+            progress_fn(self.env_steps, {k: (float(np.mean(v)) if isinstance(v, list) else v)
+                                         for k, v in summary.items()})
+
+
+def train(config: TrainConfig, progress_fn: ProgressFn | None = None) -> list[Path]:
+    """Train ``config`` (all its seeds in one process); return the run folders, one per seed.
+
+    ``progress_fn(env_steps, metrics)`` is called after each epoch with seed-averaged
+    ``epoch``, ``epochs``, ``env_steps``, ``train/sps`` (all seeds together), ``train/return``
+    and ``eval/return_mean``.
+    """
+    return Trainer(dataclasses.replace(config)).run(progress_fn)

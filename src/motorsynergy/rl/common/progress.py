@@ -1,0 +1,62 @@
+"""``progress.csv``: one row per epoch, rewritten atomically after each epoch.
+
+Columns (flat, prefixed names; STYLE rule 14): counters and timings first, then the
+training and evaluation returns, then the mean of each learner metric over the epoch::
+
+    epoch, env_steps, train_steps, wall_time_s, time/epoch_s, time/eval_s, train/sps,
+    train/return, train/episodes, eval/return_mean, eval/return_std, eval/ori_return_mean (P),
+    eval/energy_mean (E), eval/length_mean, train/<metric> ...
+
+``eval/ori_return_mean`` and ``eval/energy_mean`` are the means over the evaluation episodes
+of the per-episode sums of ``info['ori_reward']`` and ``info['energy']`` (NaN when the env
+does not report them).
+"""
+
+from __future__ import annotations
+
+import csv
+import io
+import math
+import os
+from collections.abc import Sequence
+from pathlib import Path
+
+from motorsynergy.fileio import atomic_write_text
+
+__all__ = ["BASE_COLUMNS", "ProgressLog"]
+
+BASE_COLUMNS = (
+    "epoch", "env_steps", "train_steps", "wall_time_s", "time/epoch_s", "time/eval_s", "train/sps",
+    "train/return", "train/episodes", "eval/return_mean", "eval/return_std", "eval/ori_return_mean",
+    "eval/energy_mean", "eval/length_mean",
+)
+
+
+def _format(value: object) -> str:
+    if isinstance(value, float):
+        return "nan" if math.isnan(value) else repr(value)
+    return str(value)
+
+
+class ProgressLog:
+    """The rows of one run's ``progress.csv``; :meth:`append` rewrites the file atomically."""
+
+    def __init__(self, path: str | os.PathLike[str], metric_names: Sequence[str]) -> None:
+        self.path = Path(path)
+        self.columns = [*BASE_COLUMNS, *(f"train/{m}" for m in metric_names)]
+        self.rows: list[dict[str, str]] = []
+
+    def keep_until(self, epoch: int) -> None:
+        """Load the existing file (if any) and keep the rows of epochs ``<= epoch`` (used on resume)."""
+        if not self.path.is_file():
+            return
+        with open(self.path, newline="", encoding="utf-8") as handle:
+            self.rows = [row for row in csv.DictReader(handle) if int(row["epoch"]) <= epoch]
+
+    def append(self, row: dict[str, object]) -> None:
+        self.rows.append({k: _format(row.get(k, float("nan"))) for k in self.columns})
+        out = io.StringIO()
+        writer = csv.DictWriter(out, fieldnames=self.columns, extrasaction="ignore", lineterminator="\n")
+        writer.writeheader()
+        writer.writerows(self.rows)
+        atomic_write_text(self.path, out.getvalue())

@@ -1,0 +1,79 @@
+"""The algorithm registry: a new algorithm is one module plus one :func:`register` call.
+
+An :class:`Algorithm` bundles the factories the training loop, the checkpoints and
+``load_policy`` need; everything else (losses, networks) stays inside the algorithm's own
+package. See ``docs/algorithms.md`` for a worked example.
+"""
+
+from __future__ import annotations
+
+import difflib
+from collections.abc import Callable
+from dataclasses import dataclass
+from typing import Any
+
+from motorsynergy.errors import MotorsynergyError
+
+__all__ = ["Algorithm", "algorithm_names", "get_algorithm", "register"]
+
+
+@dataclass(frozen=True)
+class Algorithm:
+    """How to build, update and act with one learner.
+
+    Every factory takes the algorithm's frozen config (which must have ``hidden``,
+    ``warmup_steps`` and a ``from_dict`` classmethod) and the action dimension.
+    """
+
+    name: str
+    config_type: type
+    """The config dataclass; ``config_type()`` gives the defaults."""
+    init_state: Callable[[Any, int, int, Any], Any]
+    """``(config, obs_dim, act_dim, key) -> state``: a flax.struct pytree holding params, optimiser
+    states, counters and the learner's key (field ``key``)."""
+    make_update: Callable[[Any, int], Callable]
+    """``(config, act_dim) -> update(state, batch, key) -> (state, metrics)``, pure and jittable."""
+    make_explore: Callable[[Any, int], Callable]
+    """``(config, act_dim) -> explore(state, obs, key) -> action``: the training-time action in [-1, 1]."""
+    make_policy_apply: Callable[[Any, int], tuple[Callable, Any]]
+    """``(config, act_dim) -> (apply(policy_params, obs) -> action, flax module)``: the deterministic policy."""
+    policy_field: str = "policy_params"
+    """Name of the state field holding the policy parameters (what ``load_policy`` reads)."""
+    sparse_metrics: tuple[str, ...] = ()
+    """Metrics that are NaN on steps which skip that part of the update (not an error)."""
+
+
+_REGISTRY: dict[str, Algorithm] = {}
+_BUILTIN = {"sac": "motorsynergy.rl.sac", "td3": "motorsynergy.rl.td3"}
+
+
+def register(algorithm: Algorithm) -> Algorithm:
+    """Add ``algorithm`` under its name; registering a name twice is an error."""
+    if algorithm.name in _REGISTRY and _REGISTRY[algorithm.name] is not algorithm:
+        raise MotorsynergyError(f"algorithm {algorithm.name!r} is already registered", where="rl.registry",
+                                fix="pick another name")
+    _REGISTRY[algorithm.name] = algorithm
+    return algorithm
+
+
+def _load_builtins() -> None:
+    import importlib
+
+    for module in _BUILTIN.values():
+        importlib.import_module(f"{module}.algorithm")
+
+
+def algorithm_names() -> list[str]:
+    """Names of every registered algorithm."""
+    _load_builtins()
+    return sorted(_REGISTRY)
+
+
+def get_algorithm(name: str) -> Algorithm:
+    """The registered :class:`Algorithm` called ``name`` (an unknown name lists the valid ones)."""
+    _load_builtins()
+    if name not in _REGISTRY:
+        close = difflib.get_close_matches(name, list(_REGISTRY), n=3)
+        raise MotorsynergyError(f"unknown algorithm {name!r}; registered: {sorted(_REGISTRY)}", where="--algo",
+                                fix=f"did you mean {close[0]!r}?" if close else "pick a registered algorithm")
+    return _REGISTRY[name]

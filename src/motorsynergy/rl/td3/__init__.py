@@ -1,0 +1,1 @@
+"""Twin Delayed DDPG (Fujimoto et al. 2018): standard, and the reference's variant (B.4)."""

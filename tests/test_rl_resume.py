@@ -1,0 +1,93 @@
+"""Resume after SIGKILL is bit-exact; seeds in one process equal their single-seed runs; Ctrl-C checkpoints."""
+
+from __future__ import annotations
+
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+
+from motorsynergy.cli import main
+from motorsynergy.rl import SACConfig, TrainConfig, list_checkpoints, train
+from motorsynergy.rundata import checkpoint_dir, run_dir
+
+SRC = Path(__file__).resolve().parents[1] / "src"
+ARGS = ["train", "--env", "Pendulum-v1", "--algo", "sac", "--epochs", "8", "--epoch-length", "200",
+        "--checkpoint-every", "2", "--hidden", "16", "16", "--batch-size", "32", "--buffer-size", "5000",
+        "--warmup-steps", "200", "--eval-episodes", "1", "--save-buffer", "--no-progress"]
+
+
+def _learner(results: Path, seed: int, epoch: int = 8) -> dict[str, np.ndarray]:
+    path = checkpoint_dir(run_dir(results, "default", "Pendulum-v1", "sac", seed), epoch) / "learner.npz"
+    with np.load(path, allow_pickle=False) as f:
+        return {k: f[k] for k in f.files}
+
+
+def _equal(a: dict, b: dict) -> bool:
+    return a.keys() == b.keys() and all(np.array_equal(a[k], b[k]) for k in a)
+
+
+def _start(results: Path, *extra: str) -> subprocess.Popen:
+    env = {**os.environ, "PYTHONPATH": str(SRC), "XLA_FLAGS": os.environ.get("XLA_FLAGS", "")}
+    return subprocess.Popen([sys.executable, "-m", "motorsynergy", *ARGS, "--results", str(results), *extra],
+                            env=env, stdout=subprocess.PIPE, stderr=subprocess.STDOUT)
+
+
+def _wait_for(proc: subprocess.Popen, path: Path, timeout: float = 120.0) -> None:
+    t0 = time.monotonic()
+    while not path.exists():
+        assert proc.poll() is None, proc.stdout.read().decode()
+        assert time.monotonic() - t0 < timeout, "no checkpoint appeared"
+        time.sleep(0.005)
+
+
+def test_sigkill_resume_is_bit_exact_and_seeds_equal_single_runs(tmp_path) -> None:
+    # uninterrupted: seeds 1 and 2 in one process
+    assert main([*ARGS, "--seeds", "1", "2", "--results", str(tmp_path / "full")]) == 0
+    # seed 2 alone, killed with SIGKILL after its second checkpoint, then resumed
+    proc = _start(tmp_path / "killed", "--seed", "2")
+    run = run_dir(tmp_path / "killed", "default", "Pendulum-v1", "sac", 2)
+    _wait_for(proc, checkpoint_dir(run, 2))
+    proc.send_signal(signal.SIGKILL)
+    proc.wait()
+    done = [e for e, _ in list_checkpoints(run)]
+    assert done and done[-1] < 8, f"the kill came too late to test anything: {done}"
+    assert main([*ARGS, "--seed", "2", "--resume", "--results", str(tmp_path / "killed")]) == 0
+    assert _equal(_learner(tmp_path / "killed", 2), _learner(tmp_path / "full", 2))
+    assert not _equal(_learner(tmp_path / "full", 1), _learner(tmp_path / "full", 2))
+    rows = (run / "progress.csv").read_text().splitlines()
+    assert [int(r.split(",")[0]) for r in rows[1:]] == list(range(1, 9))
+
+
+def test_vmapped_seeds_match_single_seed_runs_closely(tmp_path) -> None:
+    """``seed_batching="vmap"``: one vmapped compile; equal to the single-seed run up to float rounding."""
+    base = dict(env_id="Pendulum-v1", algo_config=SACConfig(hidden=(16,)), epochs=1, epoch_length=100,
+                warmup_steps=50, batch_size=32, buffer_size=500, eval_episodes=0, checkpoint_every=1)
+    train(TrainConfig(**base, seeds=(4, 5), seed_batching="vmap", results=str(tmp_path / "v")))
+    train(TrainConfig(**base, seeds=(5,), seed_batching="loop", results=str(tmp_path / "s")))
+
+    def load(results: str) -> dict:
+        path = checkpoint_dir(run_dir(tmp_path / results, "default", "Pendulum-v1", "sac", 5), 1) / "learner.npz"
+        with np.load(path) as f:
+            return {k: f[k] for k in f.files}
+
+    v, s = load("v"), load("s")
+    for k in v:
+        np.testing.assert_allclose(v[k], s[k], rtol=1e-3, atol=1e-4, err_msg=k)
+
+
+def test_ctrl_c_writes_resumable_checkpoint(tmp_path) -> None:
+    proc = _start(tmp_path, "--seed", "1", "--checkpoint-every", "100")
+    run = run_dir(tmp_path, "default", "Pendulum-v1", "sac", 1)
+    _wait_for(proc, run / "progress.csv")
+    proc.send_signal(signal.SIGINT)
+    out = proc.communicate(timeout=120)[0].decode()
+    assert proc.returncode == 130, out
+    done = [e for e, _ in list_checkpoints(run)]
+    assert len(done) == 1 and done[0] < 8, out
+    assert main([*ARGS, "--seed", "1", "--checkpoint-every", "100", "--resume", "--results", str(tmp_path)]) == 0
+    assert [e for e, _ in list_checkpoints(run)] == [done[0], 8]
