@@ -2,7 +2,7 @@
 
 Three figures, from one process each (``--phase``), so that every peak is its own:
 
-* ``start``: a short run (2 epochs of 1000 steps); the buffer's pages are mapped lazily, so
+* ``start``: a short run (1000 warm-up steps and one epoch of 300 steps); the buffer's pages are mapped lazily, so
   only the filled part costs memory.
 * ``full``: the same, with the buffer filled to 1M transitions first (random data), i.e. the
   steady state of a run past 1M steps.
@@ -28,7 +28,7 @@ def phase(name: str) -> dict[str, float]:
     from motorsynergy.rl import TrainConfig, Trainer
 
     with tempfile.TemporaryDirectory() as tmp:
-        trainer = Trainer(TrainConfig(env_id="HalfCheetah-v5", epochs=2, epoch_length=1000, eval_episodes=1,
+        trainer = Trainer(TrainConfig(env_id="HalfCheetah-v5", epochs=1, epoch_length=300, eval_episodes=1,
                                       checkpoint_every=10, save_buffer=name == "full-save", results=tmp))
         if name != "start":
             buf = trainer.buffer

@@ -30,9 +30,10 @@ def resolve_env_id(env_id: str) -> str:
     if _registered(env_id):
         return env_id
     try:
-        importlib.import_module("motorsynergy.tasks")
-    except ImportError:
-        pass
+        importlib.import_module("motorsynergy.tasks")  # registers the motorsynergy/<id> ids
+    except ModuleNotFoundError as exc:
+        if exc.name not in ("motorsynergy.tasks", "motorsynergy"):
+            raise  # a missing dependency inside the tasks layer is a real error
     if _registered(f"motorsynergy/{env_id}"):
         return f"motorsynergy/{env_id}"
     close = difflib.get_close_matches(env_id, [str(k) for k in gymnasium.registry], n=5, cutoff=0.5)
