@@ -12,7 +12,7 @@ from pathlib import Path
 import numpy as np
 
 from motorsynergy.cli import main
-from motorsynergy.rl import SACConfig, TrainConfig, list_checkpoints, train
+from motorsynergy.rl import SACConfig, TrainConfig, Trainer, list_checkpoints, train
 from motorsynergy.rundata import checkpoint_dir, run_dir
 
 SRC = Path(__file__).resolve().parents[1] / "src"
@@ -67,7 +67,9 @@ def test_vmapped_seeds_match_single_seed_runs_closely(tmp_path) -> None:
     """``seed_batching="vmap"``: one vmapped compile; equal to the single-seed run up to float rounding."""
     base = dict(env_id="Pendulum-v1", algo_config=SACConfig(hidden=(16,)), epochs=1, epoch_length=100,
                 warmup_steps=50, batch_size=32, buffer_size=500, eval_episodes=0, checkpoint_every=1)
-    train(TrainConfig(**base, seeds=(4, 5), seed_batching="vmap", results=str(tmp_path / "v")))
+    vmapped = Trainer(TrainConfig(**base, seeds=(4, 5), seed_batching="vmap", results=str(tmp_path / "v")))
+    vmapped.run()
+    assert vmapped.vmapped and vmapped.step_fn._cache_size() == 1  # one compile for both seeds
     train(TrainConfig(**base, seeds=(5,), seed_batching="loop", results=str(tmp_path / "s")))
 
     def load(results: str) -> dict:

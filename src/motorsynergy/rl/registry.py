@@ -1,5 +1,9 @@
 """The algorithm registry: a new algorithm is one module plus one :func:`register` call.
 
+Built-in algorithms are found automatically: every sub-package ``motorsynergy/rl/<name>/`` with an
+``algorithm.py`` module is imported on the first lookup, and that module calls :func:`register`.
+An algorithm defined elsewhere registers itself when its module is imported.
+
 An :class:`Algorithm` bundles the factories the training loop, the checkpoints and
 ``load_policy`` need; everything else (losses, networks) stays inside the algorithm's own
 package. See ``docs/algorithms.md`` for a worked example.
@@ -44,7 +48,6 @@ class Algorithm:
 
 
 _REGISTRY: dict[str, Algorithm] = {}
-_BUILTIN = {"sac": "motorsynergy.rl.sac", "td3": "motorsynergy.rl.td3"}
 
 
 def register(algorithm: Algorithm) -> Algorithm:
@@ -57,10 +60,18 @@ def register(algorithm: Algorithm) -> Algorithm:
 
 
 def _load_builtins() -> None:
+    """Import ``motorsynergy.rl.<pkg>.algorithm`` for every sub-package that has one (no list to edit)."""
     import importlib
+    import importlib.util
+    import pkgutil
 
-    for module in _BUILTIN.values():
-        importlib.import_module(f"{module}.algorithm")
+    import motorsynergy.rl as rl
+
+    for info in pkgutil.iter_modules(rl.__path__):
+        if info.ispkg and info.name != "common":
+            name = f"{rl.__name__}.{info.name}.algorithm"
+            if importlib.util.find_spec(name) is not None:
+                importlib.import_module(name)
 
 
 def algorithm_names() -> list[str]:

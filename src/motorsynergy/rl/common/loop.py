@@ -143,7 +143,12 @@ class Trainer:
 
     # -- seeds: one stacked state (vmap) or a list of states (loop) ----------------------------
     def _set_states(self, states: list[Any]) -> None:
-        self.state = jax.tree.map(lambda *xs: jnp.stack(xs), *states) if self.vmapped else list(states)
+        # fresh buffers either way: the jitted steps donate the state, and an init that aliases two
+        # fields (say, target = online params) would otherwise donate one buffer twice
+        if self.vmapped:
+            self.state = jax.tree.map(lambda *xs: jnp.stack(xs), *states)
+        else:
+            self.state = [jax.tree.map(lambda x: jnp.array(x, copy=True), st) for st in states]
 
     def states(self) -> list[Any]:
         """The learner state of each seed (host copies)."""
