@@ -1,18 +1,7 @@
-r"""The TD3 learner state, losses and pure update step.
+"""The TD3 learner state and its pure update step (losses in :mod:`motorsynergy.rl.td3.losses`).
 
-Critic target with target-policy smoothing:
-
-.. math::
-    a' = \mathrm{clip}\big(\mu'(s') + \mathrm{clip}(\epsilon, -c, c), -1, 1\big),
-    \ \epsilon\sim\mathcal N(0,\sigma_p^2)
-
-    y = s_r r + \gamma(1 - d) \min_j \bar Q_j(s', a'), \quad
-    L_Q = \tfrac12\overline{(Q_1 - y)^2} + \tfrac12\overline{(Q_2 - y)^2}, \quad L_\mu = -\overline{Q_1(s, \hat a)}
-
-Standard (Fujimoto et al. 2018, Alg. 1): :math:`\hat a = \mu(s) = \tanh f(s)`, actor and targets every
-``policy_delay`` steps. Reference (``TD3.py``, B.4): the actor steps every step, and both the actor's
-:math:`\hat a` and the target's :math:`\mu'(s')` carry exploration noise,
-:math:`\mathrm{clip}(\tanh f(s) + \mathcal N(0, \sigma_e^2), -1, 1)`; targets every ``target_update_interval``.
+Per step: critic step; actor step every step (reference variant) or every ``policy_delay``
+steps (standard); Polyak update of both targets every ``target_update_interval`` steps.
 """
 
 from __future__ import annotations
@@ -27,6 +16,7 @@ import optax
 from motorsynergy.rl.common.buffer import Batch
 from motorsynergy.rl.common.networks import MLP, TwinQ
 from motorsynergy.rl.td3.config import TD3Config
+from motorsynergy.rl.td3.losses import actor_loss, critic_loss, noisy
 
 __all__ = ["TD3State", "init_state", "make_explore", "make_policy_apply", "make_update"]
 
@@ -53,11 +43,6 @@ def _optimizers(config: TD3Config) -> tuple[optax.GradientTransformation, optax.
     return optax.adam(config.actor_lr, eps=config.adam_eps), optax.adam(config.critic_lr, eps=config.adam_eps)
 
 
-def _noisy(action: jax.Array, key: jax.Array, scale: float) -> jax.Array:
-    """``clip(action + N(0, scale^2), -1, 1)``: the reference policy's non-deterministic output."""
-    return jnp.clip(action + scale * jax.random.normal(key, action.shape, action.dtype), -1.0, 1.0)
-
-
 def init_state(config: TD3Config, obs_dim: int, act_dim: int, key: jax.Array) -> TD3State:
     """Fresh Glorot-uniform parameters, targets equal to them, Adam states."""
     policy, critic = _nets(config, act_dim)
@@ -69,33 +54,6 @@ def init_state(config: TD3Config, obs_dim: int, act_dim: int, key: jax.Array) ->
                     critic_params=critic_params, target_critic_params=jax.tree.map(jnp.copy, critic_params),
                     policy_opt=opt_pi.init(policy_params), critic_opt=opt_q.init(critic_params),
                     step=jnp.zeros((), jnp.int32), key=key)
-
-
-def critic_loss(critic_params: dict, state: TD3State, batch: Batch, key: jax.Array, *, critic: TwinQ,
-                policy: MLP, config: TD3Config) -> tuple[jax.Array, jax.Array]:
-    """:math:`L_Q` and the mean of :math:`Q_1`."""
-    k_explore, k_smooth = jax.random.split(key)
-    next_action = jnp.tanh(policy.apply(state.target_policy_params, batch.next_obs))
-    if config.variant == "reference":  # B.4 item 3: the target policy is non-deterministic too
-        next_action = _noisy(next_action, k_explore, config.exploration_noise)
-    smooth = jnp.clip(config.policy_noise * jax.random.normal(k_smooth, next_action.shape),
-                      -config.noise_clip, config.noise_clip)
-    next_action = jnp.clip(next_action + smooth, -1.0, 1.0)
-    tq1, tq2 = critic.apply(state.target_critic_params, batch.next_obs, next_action)
-    target = config.reward_scale * batch.reward + config.gamma * (1.0 - batch.terminal) * jnp.minimum(tq1, tq2)
-    target = jax.lax.stop_gradient(target)
-    q1, q2 = critic.apply(critic_params, batch.obs, batch.action)
-    return 0.5 * jnp.mean((q1 - target) ** 2) + 0.5 * jnp.mean((q2 - target) ** 2), jnp.mean(q1)
-
-
-def actor_loss(policy_params: dict, critic_params: dict, obs: jax.Array, key: jax.Array, *, critic: TwinQ,
-               policy: MLP, config: TD3Config) -> jax.Array:
-    """:math:`L_\\mu = -\\overline{Q_1(s, \\hat a)}`."""
-    action = jnp.tanh(policy.apply(policy_params, obs))
-    if config.variant == "reference":  # B.4 item 2: the actor loss sees the noisy action
-        action = _noisy(action, key, config.exploration_noise)
-    q1, _ = critic.apply(critic_params, obs, action)
-    return -jnp.mean(q1)
 
 
 def make_update(config: TD3Config, act_dim: int) -> Callable[[TD3State, Batch, jax.Array],
@@ -148,7 +106,7 @@ def make_explore(config: TD3Config, act_dim: int) -> Callable[[TD3State, jax.Arr
     policy = MLP(config.hidden, act_dim)
 
     def explore(state: TD3State, obs: jax.Array, key: jax.Array) -> jax.Array:
-        return _noisy(jnp.tanh(policy.apply(state.policy_params, obs)), key, config.exploration_noise)
+        return noisy(jnp.tanh(policy.apply(state.policy_params, obs)), key, config.exploration_noise)
 
     return explore
 
