@@ -62,6 +62,21 @@ def test_polyak_and_target_interval_td3() -> None:
                                0.75 * leaf(s1.target_critic_params) + 0.25 * leaf(s2.critic_params), rtol=1e-6)
 
 
+@pytest.mark.parametrize(("variant", "moves"), [("standard", [False, True, False, True]),
+                                                ("reference", [True, True, True, True])])
+def test_td3_actor_delay_per_variant(variant: str, moves: list[bool]) -> None:
+    cfg = TD3Config(hidden=(4,), variant=variant)
+    state = td3_init(cfg, 3, 1, jax.random.PRNGKey(0))
+    update = jax.jit(td3_update(cfg, 1))
+    batch = _bandit_batch(8, 1, 0)
+    for i, expected in enumerate(moves):
+        new, metrics = update(state, batch, jax.random.PRNGKey(i))
+        before, after = jax.tree.leaves(state.policy_params)[0], jax.tree.leaves(new.policy_params)[0]
+        assert (not np.array_equal(before, after)) == expected
+        assert np.isnan(float(metrics["actor_loss"])) == (not expected)
+        state = new
+
+
 def _bandit_batch(n: int, act_dim: int, seed: int) -> Batch:
     """One-step task: reward -|a - 0.5|^2 summed, every transition terminal (no bootstrap)."""
     rng = np.random.default_rng(seed)

@@ -9,7 +9,7 @@ Critic target with target-policy smoothing:
     y = s_r r + \gamma(1 - d) \min_j \bar Q_j(s', a'), \quad
     L_Q = \tfrac12\overline{(Q_1 - y)^2} + \tfrac12\overline{(Q_2 - y)^2}, \quad L_\mu = -\overline{Q_1(s, \hat a)}
 
-Standard (Fujimoto et al. 2018, Alg. 1): :math:`\hat a = \mu(s) = \tanh f(s)`, actor and targets every
+Standard (Fujimoto et al. 2018, Alg. 1): :math:`\hat a = \mu(s) = \tanh f(s)`, the actor steps every
 ``policy_delay`` steps. Reference (``TD3.py``, B.4): the actor steps every step, and both the actor's
 :math:`\hat a` and the target's :math:`\mu'(s')` carry exploration noise,
 :math:`\mathrm{clip}(\tanh f(s) + \mathcal N(0, \sigma_e^2), -1, 1)`; targets every ``target_update_interval``.
