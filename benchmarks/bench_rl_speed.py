@@ -4,9 +4,10 @@ All in one run, on the same machine, alternating the contenders ``--repeats`` ti
 
 * ``bare``: the SAC ``update`` alone (the ceiling): jitted, state donated, one fixed device batch,
   synchronised every step, no env, no buffer.
-* ``ours-sac`` / ``ours-td3``: the full training loop (``motorsynergy.rl.Trainer``) with the
-  reference settings (256x256, batch 256, 1M buffer, one update per env step), training
-  steps only (after the 1000 warm-up steps and a compile epoch; no evaluation).
+* ``ours-sac`` / ``ours-td3``: the full training loop (``motorsynergy.rl.Trainer``: env steps, host
+  buffer insert and sampling, one jitted update + next action per env step) with the reference
+  settings (256x256, batch 256, 1M buffer), after the 1000 warm-up steps and the compile; no
+  evaluation. Each trainer is built once and continues across repeats.
 * ``sb3-sac`` / ``sb3-td3``: SB3 2.9 + torch 2.13 CPU (1 thread) with identical hyper-parameters,
   run by ``benchmarks/sb3_worker.py`` in ``benchmarks/.venv-sb3``.
 
@@ -20,6 +21,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import shutil
 import statistics
 import subprocess
 import sys
@@ -39,32 +41,41 @@ ROOT = Path(__file__).resolve().parents[1]
 SB3_PYTHON = ROOT / "benchmarks" / ".venv-sb3" / "bin" / "python"
 
 
-def bare(steps: int) -> float:
-    cfg = SACConfig()
-    update = jax.jit(make_update(cfg, 6), donate_argnums=0)
-    state = init_state(cfg, 17, 6, jax.random.PRNGKey(0))
-    rng = np.random.default_rng(0)
-    batch = Batch(*(jnp.asarray(rng.normal(size=s).astype(np.float32))
-                    for s in ((256, 17), (256, 6), (256,), (256, 17), (256,))))
-    for i in range(200):
-        state, m = update(state, batch, jax.random.PRNGKey(i))
-    m["critic_loss"].block_until_ready()
-    t0 = time.perf_counter()
-    for i in range(steps):
-        state, m = update(state, batch, jax.random.PRNGKey(i))
-        m["critic_loss"].block_until_ready()
-    return steps / (time.perf_counter() - t0)
+class Bare:
+    """The SAC update alone, jitted and donated, on one fixed device batch, synchronised every step."""
+
+    def __init__(self) -> None:
+        cfg = SACConfig()
+        self.update = jax.jit(make_update(cfg, 6), donate_argnums=0)
+        self.state = init_state(cfg, 17, 6, jax.random.PRNGKey(0))
+        rng = np.random.default_rng(0)
+        self.batch = Batch(*(jnp.asarray(rng.normal(size=s).astype(np.float32))
+                             for s in ((256, 17), (256, 6), (256,), (256, 17), (256,))))
+        self(200)
+
+    def __call__(self, steps: int) -> float:
+        t0 = time.perf_counter()
+        for i in range(steps):
+            self.state, m = self.update(self.state, self.batch, jax.random.PRNGKey(i))
+            m["critic_loss"].block_until_ready()
+        return steps / (time.perf_counter() - t0)
 
 
-def ours(algo: str, steps: int) -> float:
-    algo_config = SACConfig() if algo == "sac" else TD3Config()
-    with tempfile.TemporaryDirectory() as tmp:
-        trainer = Trainer(TrainConfig(env_id="HalfCheetah-v5", algo=algo, algo_config=algo_config, epochs=2,
-                                      epoch_length=steps, warmup_steps=1000, eval_episodes=0,
-                                      checkpoint_every=10, results=tmp))
-        rows = []
-        trainer.run(progress_fn=lambda step, m: rows.append(m["train/sps"]))
-    return rows[-1]  # the second epoch: compiled, buffer past the warm-up
+class Ours:
+    """The full training loop (``Trainer._collect``), built once: warm-up and compile happen in ``__init__``."""
+
+    def __init__(self, algo: str, tmp: str) -> None:
+        algo_config = SACConfig() if algo == "sac" else TD3Config()
+        self.trainer = Trainer(TrainConfig(env_id="HalfCheetah-v5", algo=algo, algo_config=algo_config,
+                                           epochs=1, epoch_length=1000, warmup_steps=1000, eval_episodes=0,
+                                           checkpoint_every=10, results=tmp))
+        self.trainer._collect(1000, learn=False)  # the warm-up
+        self(200)  # compile
+
+    def __call__(self, steps: int) -> float:
+        t0 = time.perf_counter()
+        self.trainer._collect(steps, learn=True)
+        return steps / (time.perf_counter() - t0)
 
 
 def sb3(algo: str, steps: int) -> float:
@@ -79,14 +90,17 @@ def main() -> None:
     p.add_argument("--repeats", type=int, default=2)
     p.add_argument("--out", default=str(ROOT / "benchmarks" / "out" / "speed.json"))
     args = p.parse_args()
-    runs = {"bare": lambda: bare(args.steps), "ours-sac": lambda: ours("sac", args.steps),
-            "sb3-sac": lambda: sb3("sac", args.steps), "ours-td3": lambda: ours("td3", args.steps),
+    tmp = tempfile.mkdtemp()
+    bare, sac, td3 = Bare(), Ours("sac", tmp), Ours("td3", tmp)
+    runs = {"bare": lambda: bare(args.steps), "ours-sac": lambda: sac(args.steps),
+            "sb3-sac": lambda: sb3("sac", args.steps), "ours-td3": lambda: td3(args.steps),
             "sb3-td3": lambda: sb3("td3", args.steps)}
     results: dict[str, list[float]] = {k: [] for k in runs}
     for r in range(args.repeats):
         for name, fn in runs.items():
             results[name].append(fn())
             print(f"repeat {r} {name}: {results[name][-1]:.1f} steps/s", flush=True)
+    shutil.rmtree(tmp, ignore_errors=True)
     med = {k: statistics.median(v) for k, v in results.items()}
     summary = {"raw": results, "median": med, "sac_vs_sb3": med["ours-sac"] / med["sb3-sac"],
                "td3_vs_sb3": med["ours-td3"] / med["sb3-td3"], "sac_vs_bare": med["ours-sac"] / med["bare"],
