@@ -8,6 +8,8 @@ All in one run, on the same machine, alternating the contenders ``--repeats`` ti
   buffer insert and sampling, one jitted update + next action per env step) with the reference
   settings (256x256, batch 256, 1M buffer), after the 1000 warm-up steps and the compile; no
   evaluation. Each trainer is built once and continues across repeats.
+* ``ours-td3-standard``: TD3 with ``variant="standard"`` (delayed actor), the same algorithm as SB3's TD3;
+  ``ours-td3`` is the reference variant, which updates the actor every step (~20 % more arithmetic).
 * ``sb3-sac`` / ``sb3-td3``: SB3 2.9 + torch 2.13 CPU (1 thread) with identical hyper-parameters,
   run by ``benchmarks/sb3_worker.py`` in ``benchmarks/.venv-sb3``.
 
@@ -64,8 +66,8 @@ class Bare:
 class Ours:
     """The full training loop (``Trainer._collect``), built once: warm-up and compile happen in ``__init__``."""
 
-    def __init__(self, algo: str, tmp: str) -> None:
-        algo_config = SACConfig() if algo == "sac" else TD3Config()
+    def __init__(self, algo: str, tmp: str, variant: str = "reference") -> None:
+        algo_config = SACConfig() if algo == "sac" else TD3Config(variant=variant)
         self.trainer = Trainer(TrainConfig(env_id="HalfCheetah-v5", algo=algo, algo_config=algo_config,
                                            epochs=1, epoch_length=1000, warmup_steps=1000, eval_episodes=0,
                                            checkpoint_every=10, results=tmp))
@@ -91,10 +93,11 @@ def main() -> None:
     p.add_argument("--out", default=str(ROOT / "benchmarks" / "out" / "speed.json"))
     args = p.parse_args()
     tmp = tempfile.mkdtemp()
-    bare, sac, td3 = Bare(), Ours("sac", tmp), Ours("td3", tmp)
+    bare, sac = Bare(), Ours("sac", tmp)
+    td3, td3_std = Ours("td3", tmp), Ours("td3", tmp, variant="standard")
     runs = {"bare": lambda: bare(args.steps), "ours-sac": lambda: sac(args.steps),
             "sb3-sac": lambda: sb3("sac", args.steps), "ours-td3": lambda: td3(args.steps),
-            "sb3-td3": lambda: sb3("td3", args.steps)}
+            "ours-td3-standard": lambda: td3_std(args.steps), "sb3-td3": lambda: sb3("td3", args.steps)}
     results: dict[str, list[float]] = {k: [] for k in runs}
     for r in range(args.repeats):
         for name, fn in runs.items():
@@ -103,7 +106,9 @@ def main() -> None:
     shutil.rmtree(tmp, ignore_errors=True)
     med = {k: statistics.median(v) for k, v in results.items()}
     summary = {"raw": results, "median": med, "sac_vs_sb3": med["ours-sac"] / med["sb3-sac"],
-               "td3_vs_sb3": med["ours-td3"] / med["sb3-td3"], "sac_vs_bare": med["ours-sac"] / med["bare"],
+               "td3_vs_sb3": med["ours-td3"] / med["sb3-td3"],
+               "td3_standard_vs_sb3": med["ours-td3-standard"] / med["sb3-td3"],
+               "sac_vs_bare": med["ours-sac"] / med["bare"],
                "steps": args.steps, "repeats": args.repeats, "jax_backend": jax.default_backend(),
                "python": sys.version.split()[0]}
     Path(args.out).parent.mkdir(parents=True, exist_ok=True)
