@@ -37,8 +37,9 @@ def find_runs(path: Path) -> list[Path]:
 
 
 def _handler(args: argparse.Namespace) -> int:
-    from motorsynergy.rollouts.dispatch import prefer_sync_dispatch
+    from motorsynergy.rollouts.dispatch import prefer_single_threaded_xla, prefer_sync_dispatch
 
+    prefer_single_threaded_xla()
     prefer_sync_dispatch()  # before any JAX computation: this process only evaluates policies
     from motorsynergy.experiments import Progress, collect_run
     from motorsynergy.rollouts import CollectConfig

@@ -20,6 +20,9 @@ __all__ = ["register"]
 
 
 def _handler(args: argparse.Namespace) -> int:
+    from motorsynergy.rollouts.dispatch import prefer_single_threaded_xla
+
+    prefer_single_threaded_xla()  # before JAX starts: one single-threaded XLA process per core is fastest
     from motorsynergy.experiments import Progress
     from motorsynergy.experiments.demo import run_demo
 

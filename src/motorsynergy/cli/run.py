@@ -26,6 +26,9 @@ def _json_object(text: str) -> dict:
 
 
 def _handler(args: argparse.Namespace) -> int:
+    from motorsynergy.rollouts.dispatch import prefer_single_threaded_xla
+
+    prefer_single_threaded_xla()  # before JAX starts: one single-threaded XLA process per core is fastest
     from motorsynergy.experiments import PipelineConfig, Progress, run_pipeline
     from motorsynergy.rollouts import CollectConfig
 

@@ -12,7 +12,19 @@ the ``collect`` command does it first thing. Results are bit-identical either wa
 
 from __future__ import annotations
 
-__all__ = ["prefer_sync_dispatch"]
+import os
+import sys
+
+__all__ = ["XLA_SINGLE_THREAD", "prefer_single_threaded_xla", "prefer_sync_dispatch"]
+
+#: One single-threaded XLA process per core is fastest for these small networks (ecosystem measurements).
+XLA_SINGLE_THREAD = "--xla_cpu_multi_thread_eigen=false intra_op_parallelism_threads=1"
+
+
+def prefer_single_threaded_xla() -> None:
+    """Set ``XLA_FLAGS`` to single-threaded XLA unless the user set it or JAX is already imported."""
+    if "jax" not in sys.modules:
+        os.environ.setdefault("XLA_FLAGS", XLA_SINGLE_THREAD)
 
 
 def prefer_sync_dispatch() -> None:
