@@ -94,7 +94,7 @@ class Trainer:
         self.env_steps = 0
         self.train_steps = 0
         self.wall_time_s = 0.0
-        # learner (device): seeds stacked on a leading axis
+        # learner (device): one state per seed, or the states stacked on a leading axis (vmap)
         init = self.algorithm.init_state
         states = [init(algo_config, self.spec.obs_dim, self.spec.act_dim, jax.random.PRNGKey(s))
                   for s in self.seeds]
@@ -434,10 +434,12 @@ class Trainer:
                 if final or self.epoch % cfg.checkpoint_every == 0 or self._interrupted:
                     self.save_checkpoint()
                 if self._interrupted and not final:
-                    self._write_run_json("interrupted")
                     raise KeyboardInterrupt(f"interrupted; resumable checkpoint written at epoch {self.epoch}")
-        except MotorsynergyError as exc:
-            self._write_run_json("failed", error=str(exc))
+        except KeyboardInterrupt:
+            self._write_run_json("interrupted")
+            raise
+        except Exception as exc:
+            self._write_run_json("failed", error=f"{type(exc).__name__}: {exc}")
             raise
         finally:
             if handler_installed:
