@@ -1,4 +1,4 @@
-"""A short SAC run learns Pendulum; the CLI reports bad input in one line."""
+"""A short SAC run learns Pendulum; task ids train; the CLI reports bad input in one line."""
 
 from __future__ import annotations
 
@@ -6,6 +6,7 @@ import csv
 
 import gymnasium
 import numpy as np
+import pytest
 
 from motorsynergy.cli import main
 from motorsynergy.rl import SACConfig, TrainConfig, train
@@ -47,3 +48,21 @@ def test_cli_bad_input_is_one_line(capsys, tmp_path) -> None:
     assert len(err) == 1 and "--env-kwargs" in err[0] and "fix:" in err[0]
     assert main(["train", "--env", "Pendulum-v1", "--algo", "sacc", "--results", str(tmp_path)]) == 2
     assert "did you mean 'sac'" in capsys.readouterr().err
+
+
+def test_motorsynergy_task_ids_train_and_record_p_and_e(tmp_path) -> None:
+    """A task id (made as motorsynergy/<id>) fills analysis_agent and the eval P/E columns from info."""
+    import json
+
+    args = ["train", "--env", "HalfCheetah-Energy0-v0", "--algo", "td3", "--epochs", "1", "--epoch-length", "50",
+            "--warmup-steps", "50", "--hidden", "8", "--eval-episodes", "1", "--results", str(tmp_path),
+            "--name", "HC_E0_r1", "--no-progress"]
+    assert main(args) == 0
+    run = tmp_path / "HC_E0_r1" / "HalfCheetah-Energy0-v0" / "td3" / "seed-1"
+    meta = json.loads((run / "run.json").read_text())
+    assert (meta["analysis_agent"], meta["name"], meta["status"]) == ("HC", "HC_E0_r1", "complete")
+    with open(run / "progress.csv", newline="") as f:
+        row = next(csv.DictReader(f))
+    # Energy0: reward = forward - 0.1 sum a^2 = ori_reward; energy >= 0 is logged, not penalised
+    assert float(row["eval/ori_return_mean"]) == pytest.approx(float(row["eval/return_mean"]), rel=1e-9)
+    assert float(row["eval/energy_mean"]) > 0
