@@ -16,12 +16,13 @@ from motorsynergy.rl import SACConfig, TrainConfig, Trainer, list_checkpoints, t
 from motorsynergy.rundata import checkpoint_dir, run_dir
 
 SRC = Path(__file__).resolve().parents[1] / "src"
-ARGS = ["train", "--env", "Pendulum-v1", "--algo", "sac", "--epochs", "8", "--epoch-length", "200",
+# epochs of 150 steps end Pendulum's 200-step episodes early: the forced episode end at each epoch is covered
+ARGS = ["train", "--env", "Pendulum-v1", "--algo", "sac", "--epochs", "6", "--epoch-length", "150",
         "--checkpoint-every", "2", "--hidden", "16", "16", "--batch-size", "32", "--buffer-size", "5000",
         "--warmup-steps", "200", "--eval-episodes", "1", "--save-buffer", "--no-progress"]
 
 
-def _learner(results: Path, seed: int, epoch: int = 8) -> dict[str, np.ndarray]:
+def _learner(results: Path, seed: int, epoch: int = 6) -> dict[str, np.ndarray]:
     path = checkpoint_dir(run_dir(results, "default", "Pendulum-v1", "sac", seed), epoch) / "learner.npz"
     with np.load(path, allow_pickle=False) as f:
         return {k: f[k] for k in f.files}
@@ -55,12 +56,12 @@ def test_sigkill_resume_is_bit_exact_and_seeds_equal_single_runs(tmp_path) -> No
     proc.send_signal(signal.SIGKILL)
     proc.wait()
     done = [e for e, _ in list_checkpoints(run)]
-    assert done and done[-1] < 8, f"the kill came too late to test anything: {done}"
+    assert done and done[-1] < 6, f"the kill came too late to test anything: {done}"
     assert main([*ARGS, "--seed", "2", "--resume", "--results", str(tmp_path / "killed")]) == 0
     assert _equal(_learner(tmp_path / "killed", 2), _learner(tmp_path / "full", 2))
     assert not _equal(_learner(tmp_path / "full", 1), _learner(tmp_path / "full", 2))
     rows = (run / "progress.csv").read_text().splitlines()
-    assert [int(r.split(",")[0]) for r in rows[1:]] == list(range(1, 9))
+    assert [int(r.split(",")[0]) for r in rows[1:]] == list(range(1, 7))
 
 
 def test_vmapped_seeds_match_single_seed_runs_closely(tmp_path) -> None:
@@ -90,6 +91,6 @@ def test_ctrl_c_writes_resumable_checkpoint(tmp_path) -> None:
     out = proc.communicate(timeout=120)[0].decode()
     assert proc.returncode == 130, out
     done = [e for e, _ in list_checkpoints(run)]
-    assert len(done) == 1 and done[0] < 8, out
+    assert len(done) == 1 and done[0] < 6, out
     assert main([*ARGS, "--seed", "1", "--checkpoint-every", "100", "--resume", "--results", str(tmp_path)]) == 0
-    assert [e for e, _ in list_checkpoints(run)] == [done[0], 8]
+    assert [e for e, _ in list_checkpoints(run)] == [done[0], 6]

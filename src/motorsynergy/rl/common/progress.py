@@ -7,6 +7,9 @@ training and evaluation returns, then the mean of each learner metric over the e
     train/return, train/episodes, eval/return_mean, eval/return_std, eval/ori_return_mean (P),
     eval/energy_mean (E), eval/length_mean, train/<metric> ...
 
+``train/return`` is the mean return of the training episodes that ended during the epoch
+(``train/episodes`` of them; an episode ends at the env's own end or at the epoch end).
+``eval/*`` are over the deterministic evaluation episodes run after the epoch.
 ``eval/ori_return_mean`` and ``eval/energy_mean`` are the means over the evaluation episodes
 of the per-episode sums of ``info['ori_reward']`` and ``info['energy']`` (NaN when the env
 does not report them).
