@@ -65,8 +65,8 @@ class TrainConfig:
     """How several seeds share one process: ``"vmap"`` (``jax.vmap`` over the stacked learner states;
     fastest on a GPU, but XLA's vectorised transcendental functions make the seeds differ from their
     single-seed runs in the last float bits), ``"loop"`` (one compiled update called per seed; each
-    seed bit-equal to its single-seed run; as fast as vmap on a CPU, where the update is arithmetic
-    bound), or ``"auto"`` (``"loop"`` on CPU, ``"vmap"`` elsewhere)."""
+    seed bit-equal to its single-seed run; about as fast as vmap on a CPU, where the update is
+    arithmetic-bound), or ``"auto"`` (``"loop"`` on CPU, ``"vmap"`` elsewhere)."""
     resume: bool = False
     """Continue from the last complete checkpoint of every seed instead of refusing an existing run."""
 
