@@ -81,7 +81,14 @@ def describe_env(env: gymnasium.Env) -> EnvSpec:
 
 
 def to_env_action(action: np.ndarray, spec: EnvSpec) -> np.ndarray:
-    r"""Map a policy action :math:`a \in [-1, 1]` to the env bounds: :math:`l + (a + 1)(h - l)/2`, clipped."""
+    r"""Map a policy action :math:`a \in [-1, 1]` to the env bounds: :math:`l + (a + 1)(h - l)/2`, clipped.
+
+    >>> spec = EnvSpec(obs_dim=3, act_dim=2, action_low=(-2.0, 0.0), action_high=(2.0, 1.0), analysis_agent=None)
+    >>> to_env_action(np.array([0.5, -1.0]), spec)
+    array([1., 0.])
+    >>> to_env_action(np.array([1.5, 3.0]), spec)  # out of range: clipped to the bounds
+    array([2., 1.])
+    """
     low, high = np.asarray(spec.action_low), np.asarray(spec.action_high)
     return np.clip(low + (np.asarray(action, np.float64) + 1.0) * 0.5 * (high - low), low, high)
 
@@ -91,5 +98,8 @@ def reset_seed(seed: int, stream: int, counter: int) -> int:
 
     Every reset is seeded, so an episode never depends on how many resets came before in
     this process: a resumed run replays exactly the episodes of an uninterrupted one.
+
+    >>> reset_seed(1, 0, 5) == reset_seed(1, 0, 5) != reset_seed(1, 1, 5)
+    True
     """
     return int(np.random.SeedSequence([int(seed), int(stream), int(counter)]).generate_state(1)[0])

@@ -55,5 +55,11 @@ def actor_loss(policy_params: dict, critic_params: dict, alpha: jax.Array, obs: 
 
 
 def alpha_loss(log_alpha: jax.Array, log_prob: jax.Array, target_entropy: float) -> jax.Array:
-    """:math:`L_\\alpha`; ``log_prob`` is treated as a constant."""
+    """:math:`L_\\alpha`; ``log_prob`` is treated as a constant.
+
+    With α = 0.5, log π = (−1, −3) and H̄ = −2: −0.5 · mean(−3, −5) = 2.
+
+    >>> float(alpha_loss(jnp.log(0.5), jnp.asarray([-1.0, -3.0]), -2.0))
+    2.0
+    """
     return -jnp.mean(jnp.exp(log_alpha) * jax.lax.stop_gradient(log_prob + target_entropy))
