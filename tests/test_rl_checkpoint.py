@@ -61,6 +61,8 @@ def test_list_checkpoints_skips_incomplete(trained) -> None:
     (root / ".000003.abc.tmp").mkdir()
     (root / "000004").mkdir()  # no meta.json: an incomplete folder
     assert [e for e, _ in list_checkpoints(trained.runs[0])] == [1, 2]
+    Trainer(_config(root.parents[4], resume=True)).restore()  # resume clears the killed write's leftovers
+    assert not (root / ".000003.abc.tmp").exists()
 
 
 def _copy_checkpoint(trained, tmp_path):

@@ -21,6 +21,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
+import shutil
 import signal
 import threading
 import time
@@ -247,7 +248,13 @@ class Trainer:
                                         fix="pass --resume to continue it, or choose another --experiment")
 
     def restore(self) -> bool:
-        """Load the newest checkpoint every seed has; return False when there is none."""
+        """Load the newest checkpoint every seed has; return False when there is none.
+
+        Temporary folders left by a write that was killed (``checkpoints/.<epoch>.*.tmp``) are removed.
+        """
+        for run in self.runs:
+            for stale in (run / "checkpoints").glob(".*.tmp") if (run / "checkpoints").is_dir() else ():
+                shutil.rmtree(stale, ignore_errors=True)
         per_seed = [dict(list_checkpoints(run)) for run in self.runs]
         common = set(per_seed[0]).intersection(*per_seed[1:]) if per_seed else set()
         if not common:
