@@ -21,6 +21,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
+import shutil
 import signal
 import threading
 import time
@@ -94,7 +95,7 @@ class Trainer:
         self.env_steps = 0
         self.train_steps = 0
         self.wall_time_s = 0.0
-        # learner (device): seeds stacked on a leading axis
+        # learner (device): one state per seed, or the states stacked on a leading axis (vmap)
         init = self.algorithm.init_state
         states = [init(algo_config, self.spec.obs_dim, self.spec.act_dim, jax.random.PRNGKey(s))
                   for s in self.seeds]
@@ -247,7 +248,13 @@ class Trainer:
                                         fix="pass --resume to continue it, or choose another --experiment")
 
     def restore(self) -> bool:
-        """Load the newest checkpoint every seed has; return False when there is none."""
+        """Load the newest checkpoint every seed has; return False when there is none.
+
+        Temporary folders left by a write that was killed (``checkpoints/.<epoch>.*.tmp``) are removed.
+        """
+        for run in self.runs:
+            for stale in (run / "checkpoints").glob(".*.tmp") if (run / "checkpoints").is_dir() else ():
+                shutil.rmtree(stale, ignore_errors=True)
         per_seed = [dict(list_checkpoints(run)) for run in self.runs]
         common = set(per_seed[0]).intersection(*per_seed[1:]) if per_seed else set()
         if not common:
@@ -434,10 +441,12 @@ class Trainer:
                 if final or self.epoch % cfg.checkpoint_every == 0 or self._interrupted:
                     self.save_checkpoint()
                 if self._interrupted and not final:
-                    self._write_run_json("interrupted")
                     raise KeyboardInterrupt(f"interrupted; resumable checkpoint written at epoch {self.epoch}")
-        except MotorsynergyError as exc:
-            self._write_run_json("failed", error=str(exc))
+        except KeyboardInterrupt:
+            self._write_run_json("interrupted")
+            raise
+        except Exception as exc:
+            self._write_run_json("failed", error=f"{type(exc).__name__}: {exc}")
             raise
         finally:
             if handler_installed:
