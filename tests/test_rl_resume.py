@@ -10,6 +10,7 @@ import time
 from pathlib import Path
 
 import numpy as np
+import pytest
 
 from motorsynergy.cli import main
 from motorsynergy.rl import SACConfig, TrainConfig, Trainer, list_checkpoints, train
@@ -83,11 +84,12 @@ def test_vmapped_seeds_match_single_seed_runs_closely(tmp_path) -> None:
         np.testing.assert_allclose(v[k], s[k], rtol=1e-3, atol=1e-4, err_msg=k)
 
 
-def test_ctrl_c_writes_resumable_checkpoint(tmp_path) -> None:
+@pytest.mark.parametrize("signum", [signal.SIGINT, signal.SIGTERM], ids=["ctrl-c", "sigterm"])
+def test_ctrl_c_writes_resumable_checkpoint(tmp_path, signum) -> None:
     proc = _start(tmp_path, "--seed", "1", "--checkpoint-every", "100")
     run = run_dir(tmp_path, "default", "Pendulum-v1", "sac", 1)
     _wait_for(proc, run / "progress.csv")
-    proc.send_signal(signal.SIGINT)
+    proc.send_signal(signum)
     out = proc.communicate(timeout=120)[0].decode()
     assert proc.returncode == 130, out
     done = [e for e, _ in list_checkpoints(run)]

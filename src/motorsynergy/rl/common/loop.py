@@ -433,7 +433,7 @@ class Trainer:
             self._write_run_json("complete")
             return self.runs
         self._write_run_json("running", resumed_from_epoch=self.epoch if resumed else None)
-        handler_installed = self._install_sigint()
+        previous_handlers = self._install_interrupt_handlers()
         try:
             while self.epoch < cfg.epochs:
                 self._epoch(progress_fn)
@@ -449,23 +449,31 @@ class Trainer:
             self._write_run_json("failed", error=f"{type(exc).__name__}: {exc}")
             raise
         finally:
-            if handler_installed:
-                signal.signal(signal.SIGINT, signal.default_int_handler)
+            for signum, handler in previous_handlers.items():
+                signal.signal(signum, handler)
         self._write_run_json("complete")
         return self.runs
 
-    def _install_sigint(self) -> bool:
+    def _install_interrupt_handlers(self) -> dict[int, Any]:
+        """Ctrl-C (SIGINT) and SIGTERM (a scheduler's stop) finish the epoch, then checkpoint.
+
+        Returns the previous handlers, which ``run`` restores. A second signal aborts at once.
+        """
         if threading.current_thread() is not threading.main_thread():
-            return False
+            return {}
 
-        def on_sigint(signum: int, frame: Any) -> None:
+        def on_signal(signum: int, frame: Any) -> None:
             self._interrupted = True
-            print("\nmotorsynergy train: Ctrl-C: finishing this epoch, then writing a resumable checkpoint "
-                  "(Ctrl-C again aborts without it)", flush=True)
+            name = "Ctrl-C" if signum == signal.SIGINT else signal.Signals(signum).name
+            print(f"\nmotorsynergy train: {name}: finishing this epoch, then writing a resumable checkpoint "
+                  "(a second signal aborts without it)", flush=True)
             signal.signal(signal.SIGINT, signal.default_int_handler)
+            signal.signal(signal.SIGTERM, signal.SIG_DFL)
 
-        signal.signal(signal.SIGINT, on_sigint)
-        return True
+        previous = {signum: signal.getsignal(signum) for signum in (signal.SIGINT, signal.SIGTERM)}
+        for signum in previous:
+            signal.signal(signum, on_signal)
+        return previous
 
     def _epoch(self, progress_fn: ProgressFn | None) -> None:
         cfg = self.config
