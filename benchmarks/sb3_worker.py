@@ -1,5 +1,14 @@
 """Stable-Baselines3 side of the RL benchmarks; runs in benchmarks/.venv-sb3 (never a project dependency).
 
+Create that venv once (``torch==2.13.0`` takes the CPU wheel where the machine has one; plain ``torch``
+would pull a multi-GB CUDA build)::
+
+    python3 -m venv benchmarks/.venv-sb3
+    benchmarks/.venv-sb3/bin/pip install torch==2.13.0 stable-baselines3==2.9.2 \\
+        "gymnasium[mujoco]==1.4.0" mujoco==4.0.1
+
+Then:
+
     benchmarks/.venv-sb3/bin/python benchmarks/sb3_worker.py speed --algo sac --steps 3000
     benchmarks/.venv-sb3/bin/python benchmarks/sb3_worker.py learn --seed 1 --steps 100000 --out FILE.csv
 
