@@ -14,7 +14,7 @@ from typing import Any
 
 from motorsynergy.errors import MotorsynergyError
 
-__all__ = ["TrainConfig", "check_positive", "config_to_dict", "default_config"]
+__all__ = ["TrainConfig", "check_hidden", "check_positive", "config_to_dict", "default_config"]
 
 
 def check_positive(where: str, **values: float) -> None:
@@ -23,6 +23,15 @@ def check_positive(where: str, **values: float) -> None:
         if not value > 0:
             raise MotorsynergyError(f"{name} must be > 0, got {value!r}", where=where,
                                     fix=f"pass a positive {name}")
+
+
+def check_hidden(where: str, hidden: Any) -> tuple[int, ...]:
+    """The hidden widths of an MLP as a tuple of ints; raise unless there is at least one and all are > 0."""
+    widths = tuple(int(h) for h in hidden)
+    if not widths or any(h <= 0 for h in widths):
+        raise MotorsynergyError(f"hidden must be positive widths, got {widths}", where=where,
+                                fix="e.g. --hidden 256 256")
+    return widths
 
 
 @dataclass(frozen=True)

@@ -6,7 +6,7 @@ from dataclasses import dataclass
 from typing import Any
 
 from motorsynergy.errors import MotorsynergyError
-from motorsynergy.rl.common.config import check_positive
+from motorsynergy.rl.common.config import check_hidden, check_positive
 
 __all__ = ["SACConfig", "default_config"]
 
@@ -45,11 +45,8 @@ class SACConfig:
     """Uniform-random env steps before training (reference n_initial_exploration_steps for SAC)."""
 
     def __post_init__(self) -> None:
-        object.__setattr__(self, "hidden", tuple(int(h) for h in self.hidden))
         where = "SAC config"
-        if not self.hidden or any(h <= 0 for h in self.hidden):
-            raise MotorsynergyError(f"hidden must be positive widths, got {self.hidden}", where=where,
-                                    fix="e.g. --hidden 256 256")
+        object.__setattr__(self, "hidden", check_hidden(where, self.hidden))
         check_positive(where, actor_lr=self.actor_lr, critic_lr=self.critic_lr, alpha_lr=self.alpha_lr,
                        adam_eps=self.adam_eps, tau=self.tau, initial_alpha=self.initial_alpha,
                        target_update_interval=self.target_update_interval, std_min=self.std_min)

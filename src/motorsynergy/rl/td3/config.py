@@ -6,7 +6,7 @@ from dataclasses import dataclass
 from typing import Any
 
 from motorsynergy.errors import MotorsynergyError
-from motorsynergy.rl.common.config import check_positive
+from motorsynergy.rl.common.config import check_hidden, check_positive
 
 __all__ = ["VARIANTS", "TD3Config", "default_config"]
 
@@ -49,10 +49,8 @@ class TD3Config:
     """Uniform-random env steps before training (reference, TD3)."""
 
     def __post_init__(self) -> None:
-        object.__setattr__(self, "hidden", tuple(int(h) for h in self.hidden))
         where = "TD3 config"
-        if not self.hidden or any(h <= 0 for h in self.hidden):
-            raise MotorsynergyError(f"hidden must be positive widths, got {self.hidden}", where=where)
+        object.__setattr__(self, "hidden", check_hidden(where, self.hidden))
         if self.variant not in VARIANTS:
             raise MotorsynergyError(f"variant must be one of {VARIANTS}, got {self.variant!r}", where=where,
                                     fix="--td3-variant reference or --td3-variant standard")
