@@ -17,14 +17,14 @@ from __future__ import annotations
 import dataclasses
 import os
 import time
-from collections.abc import Mapping
+from collections.abc import Callable, Mapping
 from pathlib import Path
 from typing import Any
 
 from motorsynergy.errors import MotorsynergyError
 from motorsynergy.experiments.collect import run_label
 from motorsynergy.experiments.manifest import Manifest, file_digest, fingerprint
-from motorsynergy.experiments.progress import Progress
+from motorsynergy.experiments.progress import Progress, _Tracker
 from motorsynergy.fileio import read_json
 
 __all__ = ["analyze_run_stage", "resolve_settings", "summarize_stage"]
@@ -78,19 +78,10 @@ def analyze_run_stage(
     out = run / "synergy.csv"
     manifest = Manifest(run)
     tracker = progress.stage("analyze", run_label(run), 1, f"{len(files)} rollout files, agent {settings.agent}")
-    reason = manifest.is_current("synergy", out.name, out, wanted)
-    if reason is None:
-        tracker.skip("synergy.csv")
-        tracker.finish()
-        return out, False
-    if reason != "missing":
-        tracker.redo(f"synergy.csv is {reason}; analysing again")
-    started = time.perf_counter()
-    written = Path(analyze_run(run, settings))
-    manifest.record("synergy", out.name, written, wanted, rollouts=len(files))
-    tracker.done_item("synergy.csv", time.perf_counter() - started)
-    tracker.finish()
-    return written, True
+    return _make_unless_current(
+        manifest, tracker, "synergy", out, wanted, "analysing",
+        lambda: Path(analyze_run(run, settings)), rollouts=len(files),
+    )
 
 
 def summarize_stage(experiment: str | os.PathLike[str], *, progress: Progress | None = None) -> tuple[Any, bool]:
@@ -108,16 +99,36 @@ def summarize_stage(experiment: str | os.PathLike[str], *, progress: Progress | 
     manifest = Manifest(experiment)
     out = experiment / "summary.csv"
     tracker = progress.stage("summarize", experiment.name, 1, f"{len(tables)} runs")
-    reason = manifest.is_current("summary", out.name, out, wanted)
+    return _make_unless_current(
+        manifest, tracker, "summary", out, wanted, "summarising",
+        lambda: summarize_experiment(experiment), runs=len(tables),
+    )
+
+
+def _make_unless_current(
+    manifest: Manifest,
+    tracker: _Tracker,
+    kind: str,
+    out: Path,
+    wanted: str,
+    verb: str,
+    make: Callable[[], Any],
+    **record: Any,
+) -> tuple[Any, bool]:
+    """Skip ``out`` when its manifest record is current; else say why, ``make()`` it and record it.
+
+    Returns ``(out, False)`` when skipped, ``(what make returned, True)`` when redone.
+    """
+    reason = manifest.is_current(kind, out.name, out, wanted)
     if reason is None:
-        tracker.skip("summary.csv")
+        tracker.skip(out.name)
         tracker.finish()
         return out, False
     if reason != "missing":
-        tracker.redo(f"summary.csv is {reason}; summarising again")
+        tracker.redo(f"{out.name} is {reason}; {verb} again")
     started = time.perf_counter()
-    written = summarize_experiment(experiment)
-    manifest.record("summary", out.name, out, wanted, runs=len(tables))
-    tracker.done_item("summary.csv", time.perf_counter() - started)
+    made = make()
+    manifest.record(kind, out.name, out, wanted, **record)
+    tracker.done_item(out.name, time.perf_counter() - started)
     tracker.finish()
-    return written, True
+    return made, True
