@@ -4,6 +4,8 @@ All in one run, on the same machine, alternating the contenders ``--repeats`` ti
 
 * ``bare``: the SAC ``update`` alone (the ceiling): jitted, state donated, one fixed device batch,
   synchronised every step, no env, no buffer.
+* ``bare-bf16`` / ``ours-sac-bf16`` / ``ours-td3-bf16``: the same with ``matmul_dtype="bfloat16"``
+  (bfloat16 inputs, float32 accumulation in the hidden x hidden products; everything else float32).
 * ``ours-sac`` / ``ours-td3``: the full training loop (``motorsynergy.rl.Trainer``: env steps, host
   buffer insert and sampling, one jitted update + next action per env step) with the reference
   settings (256x256, batch 256, 1M buffer), after the 1000 warm-up steps and the compile; no
@@ -46,8 +48,8 @@ SB3_PYTHON = ROOT / "benchmarks" / ".venv-sb3" / "bin" / "python"
 class Bare:
     """The SAC update alone, jitted and donated, on one fixed device batch, synchronised every step."""
 
-    def __init__(self) -> None:
-        cfg = SACConfig()
+    def __init__(self, matmul_dtype: str = "float32") -> None:
+        cfg = SACConfig(matmul_dtype=matmul_dtype)
         self.update = jax.jit(make_update(cfg, 6), donate_argnums=0)
         self.state = init_state(cfg, 17, 6, jax.random.PRNGKey(0))
         rng = np.random.default_rng(0)
@@ -66,8 +68,9 @@ class Bare:
 class Ours:
     """The full training loop (``Trainer._collect``), built once: warm-up and compile happen in ``__init__``."""
 
-    def __init__(self, algo: str, tmp: str, variant: str = "reference") -> None:
-        algo_config = SACConfig() if algo == "sac" else TD3Config(variant=variant)
+    def __init__(self, algo: str, tmp: str, variant: str = "reference", matmul_dtype: str = "float32") -> None:
+        algo_config = (SACConfig(matmul_dtype=matmul_dtype) if algo == "sac"
+                       else TD3Config(variant=variant, matmul_dtype=matmul_dtype))
         self.trainer = Trainer(TrainConfig(env_id="HalfCheetah-v5", algo=algo, algo_config=algo_config,
                                            epochs=1, epoch_length=1000, warmup_steps=1000, eval_episodes=0,
                                            checkpoint_every=10, results=tmp))
@@ -94,10 +97,14 @@ def main() -> None:
     args = p.parse_args()
     tmp = tempfile.mkdtemp()
     bare, sac = Bare(), Ours("sac", tmp)
+    bare16, sac16 = Bare("bfloat16"), Ours("sac", tmp, matmul_dtype="bfloat16")
     td3, td3_std = Ours("td3", tmp), Ours("td3", tmp, variant="standard")
+    td3_16 = Ours("td3", tmp, matmul_dtype="bfloat16")
     runs = {"bare": lambda: bare(args.steps), "ours-sac": lambda: sac(args.steps),
+            "bare-bf16": lambda: bare16(args.steps), "ours-sac-bf16": lambda: sac16(args.steps),
             "sb3-sac": lambda: sb3("sac", args.steps), "ours-td3": lambda: td3(args.steps),
-            "ours-td3-standard": lambda: td3_std(args.steps), "sb3-td3": lambda: sb3("td3", args.steps)}
+            "ours-td3-standard": lambda: td3_std(args.steps), "ours-td3-bf16": lambda: td3_16(args.steps),
+            "sb3-td3": lambda: sb3("td3", args.steps)}
     results: dict[str, list[float]] = {k: [] for k in runs}
     for r in range(args.repeats):
         for name, fn in runs.items():
@@ -109,6 +116,9 @@ def main() -> None:
                "td3_vs_sb3": med["ours-td3"] / med["sb3-td3"],
                "td3_standard_vs_sb3": med["ours-td3-standard"] / med["sb3-td3"],
                "sac_vs_bare": med["ours-sac"] / med["bare"],
+               "sac_bf16_vs_sb3": med["ours-sac-bf16"] / med["sb3-sac"],
+               "sac_bf16_vs_bare_bf16": med["ours-sac-bf16"] / med["bare-bf16"],
+               "td3_bf16_vs_sb3": med["ours-td3-bf16"] / med["sb3-td3"],
                "steps": args.steps, "repeats": args.repeats, "jax_backend": jax.default_backend(),
                "python": sys.version.split()[0]}
     Path(args.out).parent.mkdir(parents=True, exist_ok=True)

@@ -86,13 +86,15 @@ def _bandit_batch(n: int, act_dim: int, seed: int) -> Batch:
     return Batch(obs, act, rew, obs, np.ones(n, np.float32))
 
 
-@pytest.mark.parametrize("algo", ["sac", "td3"])
-def test_losses_decrease_on_toy_task(algo: str) -> None:
+@pytest.mark.parametrize("algo, matmul_dtype", [("sac", "float32"), ("td3", "float32"), ("sac", "bfloat16"),
+                                               ("td3", "bfloat16")])
+def test_losses_decrease_on_toy_task(algo: str, matmul_dtype: str) -> None:
     if algo == "sac":
-        cfg = SACConfig(hidden=(32, 32), actor_lr=3e-3, critic_lr=3e-3, alpha_lr=3e-3)
+        cfg = SACConfig(hidden=(32, 32), actor_lr=3e-3, critic_lr=3e-3, alpha_lr=3e-3, matmul_dtype=matmul_dtype)
         state, update = sac_init(cfg, 3, 2, jax.random.PRNGKey(0)), jax.jit(sac_update(cfg, 2))
     else:
-        cfg = TD3Config(hidden=(32, 32), variant="standard", actor_lr=3e-4, critic_lr=3e-3)
+        cfg = TD3Config(hidden=(32, 32), variant="standard", actor_lr=3e-4, critic_lr=3e-3,
+                        matmul_dtype=matmul_dtype)
         state, update = td3_init(cfg, 3, 2, jax.random.PRNGKey(0)), jax.jit(td3_update(cfg, 2))
     batch = _bandit_batch(256, 2, 0)
     first = None
@@ -102,12 +104,12 @@ def test_losses_decrease_on_toy_task(algo: str) -> None:
     assert float(metrics["critic_loss"]) < 0.1 * first
     # the learnt deterministic action approaches the optimum 0.5
     if algo == "sac":
-        mean = np.asarray(policy_network(cfg.hidden, 2).apply(state.policy_params, batch.obs))[:, :2]
+        mean = np.asarray(policy_network(cfg.hidden, 2, matmul_dtype).apply(state.policy_params, batch.obs))[:, :2]
         action = np.tanh(mean)
     else:
         from motorsynergy.rl.common.networks import MLP
 
-        action = np.tanh(np.asarray(MLP(cfg.hidden, 2).apply(state.policy_params, batch.obs)))
+        action = np.tanh(np.asarray(MLP(cfg.hidden, 2, matmul_dtype).apply(state.policy_params, batch.obs)))
     assert np.abs(action.mean(axis=0) - 0.5).max() < 0.2
 
 

@@ -43,7 +43,9 @@ def _handler(args: argparse.Namespace) -> int:
         )
         if value is not None
     }
-    algo_options = {"hidden": tuple(args.hidden)} if args.hidden else {}
+    algo_options: dict = {"hidden": tuple(args.hidden)} if args.hidden else {}
+    if args.matmul_dtype != "float32":
+        algo_options["matmul_dtype"] = args.matmul_dtype
     config = PipelineConfig(
         env_id=args.env,
         algo=args.algo,
@@ -84,6 +86,8 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     parser.add_argument("--env-kwargs", type=_json_object, default={}, metavar="JSON",
                         help='env constructor overrides as a JSON object, e.g. \'{"energy_weight": 1.0}\'')
     parser.add_argument("--hidden", type=int, nargs="+", default=None, help="hidden widths (default 256 256)")
+    parser.add_argument("--matmul-dtype", choices=("float32", "bfloat16"), default="float32",
+                        help="inputs of the hidden x hidden matrix products (default float32)")
     parser.add_argument("--epoch-length", type=int, default=None, help="env steps per epoch (default 1000)")
     parser.add_argument("--batch-size", type=int, default=None, help="minibatch size (default 256)")
     parser.add_argument("--warmup-steps", type=int, default=None, help="random steps before learning")

@@ -42,6 +42,9 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     p.add_argument("--save-buffer", action="store_true",
                    help="store the replay buffer in checkpoints (bit-exact resume; costs disk)")
     p.add_argument("--hidden", type=int, nargs="+", help="hidden widths of every network (default 256 256)")
+    p.add_argument("--matmul-dtype", choices=("float32", "bfloat16"), default="float32",
+                   help="inputs of the hidden x hidden matrix products (default float32; bfloat16 is "
+                        "faster on CPUs with AMX, float32 accumulation either way)")
     p.add_argument("--batch-size", type=int, default=256, help="batch size (default 256)")
     p.add_argument("--buffer-size", type=int, default=1_000_000, help="replay capacity (default 1e6)")
     p.add_argument("--warmup-steps", type=int, help="uniform-random steps before training "
@@ -60,7 +63,7 @@ def _algo_config(args: argparse.Namespace) -> Any:
     from motorsynergy.rl import get_algorithm
 
     algorithm = get_algorithm(args.algo)
-    overrides: dict[str, Any] = {}
+    overrides: dict[str, Any] = {"matmul_dtype": args.matmul_dtype}
     if args.hidden:
         overrides["hidden"] = tuple(args.hidden)
     if args.lr is not None:

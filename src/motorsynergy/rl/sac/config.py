@@ -7,6 +7,7 @@ from typing import Any
 
 from motorsynergy.errors import MotorsynergyError
 from motorsynergy.rl.common.config import check_hidden, check_positive
+from motorsynergy.rl.common.networks import check_matmul_dtype
 
 __all__ = ["SACConfig", "default_config"]
 
@@ -43,10 +44,14 @@ class SACConfig:
     """ε in the tanh correction log(1 − tanh(u)² + ε) of the reference policy."""
     warmup_steps: int = 1000
     """Uniform-random env steps before training (reference n_initial_exploration_steps for SAC)."""
+    matmul_dtype: str = "float32"
+    """Input dtype of the hidden×hidden matrix products: ``"float32"`` (reference) or ``"bfloat16"``
+    (float32 accumulation; ≈1.6× faster updates on CPUs with AMX, see docs/training.md)."""
 
     def __post_init__(self) -> None:
         where = "SAC config"
         object.__setattr__(self, "hidden", check_hidden(where, self.hidden))
+        check_matmul_dtype(where, self.matmul_dtype)
         check_positive(where, actor_lr=self.actor_lr, critic_lr=self.critic_lr, alpha_lr=self.alpha_lr,
                        adam_eps=self.adam_eps, tau=self.tau, initial_alpha=self.initial_alpha,
                        target_update_interval=self.target_update_interval, std_min=self.std_min)

@@ -23,9 +23,9 @@ __all__ = ["deterministic_action", "policy_network", "sample_action"]
 _LOG_SQRT_2PI = 0.5 * float(jnp.log(2.0 * jnp.pi))
 
 
-def policy_network(hidden: Sequence[int], act_dim: int) -> MLP:
+def policy_network(hidden: Sequence[int], act_dim: int, matmul_dtype: str = "float32") -> MLP:
     """The policy MLP: ``obs -> (mean, raw std)`` concatenated, shape ``(..., 2 * act_dim)``."""
-    return MLP(tuple(hidden), 2 * act_dim)
+    return MLP(tuple(hidden), 2 * act_dim, matmul_dtype)
 
 
 def _mean_std(net: MLP, params: dict, obs: jax.Array, std_min: float) -> tuple[jax.Array, jax.Array]:

@@ -39,7 +39,8 @@ class SACState:
 
 
 def _nets(config: SACConfig, act_dim: int) -> tuple[MLP, TwinQ]:
-    return policy_network(config.hidden, act_dim), TwinQ(config.hidden)
+    return (policy_network(config.hidden, act_dim, config.matmul_dtype),
+            TwinQ(config.hidden, config.matmul_dtype))
 
 
 def _optimizers(config: SACConfig) -> tuple[optax.GradientTransformation, ...]:
@@ -113,7 +114,7 @@ def make_update(config: SACConfig, act_dim: int) -> Callable[[SACState, Batch, j
 
 def make_explore(config: SACConfig, act_dim: int) -> Callable[[SACState, jax.Array, jax.Array], jax.Array]:
     """Training-time action: a sample of the squashed Gaussian, shape ``(batch, act_dim)``."""
-    policy = policy_network(config.hidden, act_dim)
+    policy = policy_network(config.hidden, act_dim, config.matmul_dtype)
 
     def explore(state: SACState, obs: jax.Array, key: jax.Array) -> jax.Array:
         return sample_action(policy, state.policy_params, obs, key, config.std_min, config.log_prob_epsilon)[0]
@@ -123,5 +124,5 @@ def make_explore(config: SACConfig, act_dim: int) -> Callable[[SACState, jax.Arr
 
 def make_policy_apply(config: SACConfig, act_dim: int) -> tuple[Callable[[dict, jax.Array], jax.Array], MLP]:
     """The deterministic policy ``(policy_params, obs) -> tanh(mean)`` and its network."""
-    policy = policy_network(config.hidden, act_dim)
+    policy = policy_network(config.hidden, act_dim, config.matmul_dtype)
     return (lambda params, obs: deterministic_action(policy, params, obs)), policy

@@ -7,6 +7,7 @@ from typing import Any
 
 from motorsynergy.errors import MotorsynergyError
 from motorsynergy.rl.common.config import check_hidden, check_positive
+from motorsynergy.rl.common.networks import check_matmul_dtype
 
 __all__ = ["VARIANTS", "TD3Config", "default_config"]
 
@@ -47,10 +48,14 @@ class TD3Config:
     """Multiplier of the reward in the critic target."""
     warmup_steps: int = 10_000
     """Uniform-random env steps before training (reference, TD3)."""
+    matmul_dtype: str = "float32"
+    """Input dtype of the hidden×hidden matrix products: ``"float32"`` (reference) or ``"bfloat16"``
+    (float32 accumulation; faster on CPUs with AMX, see docs/training.md)."""
 
     def __post_init__(self) -> None:
         where = "TD3 config"
         object.__setattr__(self, "hidden", check_hidden(where, self.hidden))
+        check_matmul_dtype(where, self.matmul_dtype)
         if self.variant not in VARIANTS:
             raise MotorsynergyError(f"variant must be one of {VARIANTS}, got {self.variant!r}", where=where,
                                     fix="--td3-variant reference or --td3-variant standard")

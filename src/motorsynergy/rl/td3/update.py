@@ -36,7 +36,7 @@ class TD3State:
 
 
 def _nets(config: TD3Config, act_dim: int) -> tuple[MLP, TwinQ]:
-    return MLP(config.hidden, act_dim), TwinQ(config.hidden)
+    return MLP(config.hidden, act_dim, config.matmul_dtype), TwinQ(config.hidden, config.matmul_dtype)
 
 
 def _optimizers(config: TD3Config) -> tuple[optax.GradientTransformation, optax.GradientTransformation]:
@@ -103,7 +103,7 @@ def make_update(config: TD3Config, act_dim: int) -> Callable[[TD3State, Batch, j
 
 def make_explore(config: TD3Config, act_dim: int) -> Callable[[TD3State, jax.Array, jax.Array], jax.Array]:
     """Training-time action ``clip(tanh f(s) + N(0, σ_e²), -1, 1)``."""
-    policy = MLP(config.hidden, act_dim)
+    policy = MLP(config.hidden, act_dim, config.matmul_dtype)
 
     def explore(state: TD3State, obs: jax.Array, key: jax.Array) -> jax.Array:
         return noisy(jnp.tanh(policy.apply(state.policy_params, obs)), key, config.exploration_noise)
@@ -113,5 +113,5 @@ def make_explore(config: TD3Config, act_dim: int) -> Callable[[TD3State, jax.Arr
 
 def make_policy_apply(config: TD3Config, act_dim: int) -> tuple[Callable[[dict, jax.Array], jax.Array], MLP]:
     """The deterministic policy ``(policy_params, obs) -> tanh f(obs)`` and its network."""
-    policy = MLP(config.hidden, act_dim)
+    policy = MLP(config.hidden, act_dim, config.matmul_dtype)
     return (lambda params, obs: jnp.tanh(policy.apply(params, obs))), policy
