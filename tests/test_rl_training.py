@@ -55,12 +55,13 @@ def test_motorsynergy_task_ids_train_and_record_p_and_e(tmp_path) -> None:
     import json
 
     args = ["train", "--env", "HalfCheetah-Energy0-v0", "--algo", "td3", "--epochs", "1", "--epoch-length", "50",
-            "--warmup-steps", "50", "--hidden", "8", "--eval-episodes", "1", "--results", str(tmp_path),
-            "--name", "HC_E0_r1", "--no-progress"]
+            "--warmup-steps", "50", "--hidden", "8", "8", "--matmul-dtype", "bfloat16", "--eval-episodes", "1",
+            "--results", str(tmp_path), "--name", "HC_E0_r1", "--no-progress"]
     assert main(args) == 0
     run = tmp_path / "HC_E0_r1" / "HalfCheetah-Energy0-v0" / "td3" / "seed-1"
     meta = json.loads((run / "run.json").read_text())
     assert (meta["analysis_agent"], meta["name"], meta["status"]) == ("HC", "HC_E0_r1", "complete")
+    assert meta["algo_config"]["matmul_dtype"] == "bfloat16" and meta["algo_config"]["hidden"] == [8, 8]
     with open(run / "progress.csv", newline="") as f:
         row = next(csv.DictReader(f))
     # Energy0: reward = forward - 0.1 sum a^2 = ori_reward; energy >= 0 is logged, not penalised
