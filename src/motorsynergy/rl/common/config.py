@@ -14,7 +14,11 @@ from typing import Any
 
 from motorsynergy.errors import MotorsynergyError
 
-__all__ = ["TrainConfig", "check_hidden", "check_positive", "config_to_dict", "default_config"]
+__all__ = ["MATMUL_DTYPES", "TrainConfig", "check_hidden", "check_matmul_dtype", "check_positive",
+           "config_to_dict", "default_config"]
+
+#: Allowed ``matmul_dtype`` values of the learners' configs (see ``rl/common/networks.py``).
+MATMUL_DTYPES = ("float32", "bfloat16")
 
 
 def check_positive(where: str, **values: float) -> None:
@@ -32,6 +36,14 @@ def check_hidden(where: str, hidden: Any) -> tuple[int, ...]:
         raise MotorsynergyError(f"hidden must be positive widths, got {widths}", where=where,
                                 fix="e.g. --hidden 256 256")
     return widths
+
+
+def check_matmul_dtype(where: str, value: str) -> str:
+    """``value`` if it is one of :data:`MATMUL_DTYPES`, else a clear error."""
+    if value not in MATMUL_DTYPES:
+        raise MotorsynergyError(f"matmul_dtype must be one of {MATMUL_DTYPES}, got {value!r}", where=where,
+                                fix="use --matmul-dtype float32 (default) or bfloat16")
+    return value
 
 
 @dataclass(frozen=True)

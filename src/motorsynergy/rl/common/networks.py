@@ -5,8 +5,8 @@ zero biases, ReLU hidden layers, a linear output layer.
 
 ``matmul_dtype="bfloat16"`` makes the hidden-to-hidden products (the 256×256 layers, ≈90 % of
 the arithmetic of an update at the reference sizes) take bfloat16 inputs with float32
-accumulation, forward and backward; this CPU's AMX units run those about 2.8× faster than
-float32 (docs/benchmarks.md). Parameters, optimiser state, the first layer (observations,
+accumulation, forward and backward; this CPU's AMX units ran a 256×256×256 product about 2× faster
+than float32 (docs/training.md, "Precision"). Parameters, optimiser state, the first layer (observations,
 actions), the output layer (Q-values, action means) and everything else stay float32.
 """
 
@@ -19,20 +19,7 @@ import flax.linen as nn
 import jax
 import jax.numpy as jnp
 
-from motorsynergy.errors import MotorsynergyError
-
-__all__ = ["MATMUL_DTYPES", "MLP", "TwinQ", "bf16_matmul", "check_matmul_dtype"]
-
-#: Allowed ``matmul_dtype`` values of the learners' configs.
-MATMUL_DTYPES = ("float32", "bfloat16")
-
-
-def check_matmul_dtype(where: str, value: str) -> str:
-    """``value`` if it is one of :data:`MATMUL_DTYPES`, else a clear error."""
-    if value not in MATMUL_DTYPES:
-        raise MotorsynergyError(f"matmul_dtype must be one of {MATMUL_DTYPES}, got {value!r}", where=where,
-                                fix="use --matmul-dtype float32 (default) or bfloat16")
-    return value
+__all__ = ["MLP", "TwinQ", "bf16_matmul"]
 
 
 _CANONICAL = (((1,), (0,)), ((), ()))  # (m, k) @ (k, n): the layout the fast bf16 kernels take

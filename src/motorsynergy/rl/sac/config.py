@@ -6,8 +6,7 @@ from dataclasses import dataclass
 from typing import Any
 
 from motorsynergy.errors import MotorsynergyError
-from motorsynergy.rl.common.config import check_hidden, check_positive
-from motorsynergy.rl.common.networks import check_matmul_dtype
+from motorsynergy.rl.common.config import check_hidden, check_matmul_dtype, check_positive
 
 __all__ = ["SACConfig", "default_config"]
 
