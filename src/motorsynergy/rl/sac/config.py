@@ -45,7 +45,7 @@ class SACConfig:
     """Uniform-random env steps before training (reference n_initial_exploration_steps for SAC)."""
     matmul_dtype: str = "float32"
     """Input dtype of the hidden×hidden matrix products: ``"float32"`` (reference) or ``"bfloat16"``
-    (float32 accumulation; ≈1.6× faster updates on CPUs with AMX, see docs/training.md)."""
+    (float32 accumulation; 1.3–1.6× faster training on CPUs with AMX, docs/training.md)."""
 
     def __post_init__(self) -> None:
         where = "SAC config"

@@ -49,7 +49,7 @@ class TD3Config:
     """Uniform-random env steps before training (reference, TD3)."""
     matmul_dtype: str = "float32"
     """Input dtype of the hidden×hidden matrix products: ``"float32"`` (reference) or ``"bfloat16"``
-    (float32 accumulation; faster on CPUs with AMX, see docs/training.md)."""
+    (float32 accumulation; ≈1.5× faster training on CPUs with AMX, docs/training.md)."""
 
     def __post_init__(self) -> None:
         where = "TD3 config"
