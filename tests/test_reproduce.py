@@ -1,12 +1,11 @@
 """Plans and ``motorsynergy reproduce``: the shipped plans hold the papers' runs, bad plans fail clearly,
-the smoke scale runs end to end, a killed reproduce resumes without redoing finished runs, two jobs never
-share a run folder, and the claims are tested as their formulas say."""
+the smoke scale runs end to end, a killed reproduce resumes without redoing finished runs, and two jobs never
+share a run folder (the claims' statistics: test_claims.py)."""
 
 from __future__ import annotations
 
 import hashlib
 import json
-import math
 import os
 import signal
 import subprocess
@@ -14,17 +13,12 @@ import sys
 import time
 from pathlib import Path
 
-import numpy as np
 import pytest
-from scipy import stats
 
 from motorsynergy.errors import MotorsynergyError
-from motorsynergy.experiments.claims import evaluate_claim, write_claims
 from motorsynergy.experiments.cost import JobCost, job_cost, plan_costs
 from motorsynergy.experiments.plan import SHIPPED_PLANS, load_plan
 from motorsynergy.experiments.reproduce import JobResult, Overview, reproduce, select_jobs
-from motorsynergy.synergy.analysis import SYNERGY_COLUMNS
-from motorsynergy.synergy.tables import write_csv
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -235,76 +229,6 @@ def test_overview_counts_and_estimates(tmp_path):
     assert stream.getvalue().count("\n") <= 4  # a line per event, not per epoch
 
 
-# ------------------------------------------------------------------------------------------ claims
-def _fake_run(folder: Path, sa: list[float], p: list[float]) -> None:
-    """A run folder with run.json and a synergy.csv (rows final -> first, as the analysis writes them)."""
-    folder.mkdir(parents=True)
-    (folder / "run.json").write_text(json.dumps({"env_id": "x", "algo": "sac", "seed": 1, "status": "complete"}))
-    rows = [{"Checkpoint": f"C{i + 1}", "Surface Area": s, "P": q, "PI": q, "E": 1.0, "PP": q, "PPI": q,
-             "Spatial area": s} for i, (s, q) in enumerate(zip(sa, p, strict=True))]
-    write_csv(folder / "synergy.csv", SYNERGY_COLUMNS, rows[::-1])
-
-
-def test_claims_follow_their_tests(tmp_path):
-    text = GOOD.replace("[scales.tiny]", "[scales.tiny]\nseeds = [1, 2, 3]") + """
-[[runs]]
-name = "B"
-env_id = "VA4dof-Energy0-v0"
-
-[[claims]]
-name = "rise"
-test = "positive"
-metric = "Corr SA_P"
-runs = ["A"]
-
-[[claims]]
-name = "more"
-test = "greater"
-metric = "FSA"
-runs = ["A", "B"]
-
-[[claims]]
-name = "less"
-test = "less"
-metric = "FSA"
-runs = ["A", "B"]
-
-[[claims]]
-name = "rise later"
-test = "positive"
-metric = "Corr SA_P"
-runs = ["A"]
-skip_checkpoints = 1
-"""
-    plan = load_plan(_plan(tmp_path, text))
-    rng = np.random.default_rng(0)
-    finals = {"A": [5.0, 5.2, 4.9], "B": [3.0, 3.1, 2.8]}
-    correlations, later = [], []
-    for job in plan.jobs("tiny", tmp_path):
-        sa = [1.0, 2.0, 3.0, finals[job.run][job.seed - 1]]
-        p = [v + rng.normal() for v in sa] if job.run == "A" else [1.0, 1.0, 1.0, 1.0]
-        _fake_run(job.run_dir, sa, p)
-        if job.run == "A":
-            correlations.append(np.corrcoef(sa, p)[0, 1])  # the independent value of Corr SA_P
-            later.append(np.corrcoef(sa[1:], p[1:])[0, 1])  # ... without the first checkpoint
-    rise, more, less, rise_later = (evaluate_claim(plan, c, "tiny", tmp_path) for c in plan.claims)
-    assert rise.values[0] == pytest.approx(correlations)
-    assert rise_later.values[0] == pytest.approx(later) and rise_later.skip_checkpoints == 1
-    t, p = stats.ttest_1samp(correlations, 0.0)
-    assert (rise.statistic, rise.p_value) == pytest.approx((t, p))
-    assert rise.verdict == ("agrees" if p < 0.05 else "too noisy to tell")
-    t, p = stats.ttest_ind(finals["A"], finals["B"], equal_var=False)
-    assert more.statistic == pytest.approx(t) and more.p_value == pytest.approx(p) and p < 0.05
-    assert more.verdict == "agrees" and less.verdict == "disagrees"
-    path = write_claims(plan, "tiny", tmp_path)
-    table = path.read_text()
-    assert "| more | FSA (greater) |" in table and "**disagrees**" in table
-    # B's P is constant: its correlations are NaN, left out and counted
-    b_rise = evaluate_claim(plan, plan.claims[0].__class__("b", "", "positive", "Corr SA_P", ("B",)), "tiny",
-                            tmp_path)
-    assert b_rise.nan_left_out == 3 and b_rise.verdict == "too few runs" and math.isnan(b_rise.p_value)
-
-
 # ------------------------------------------------------------------------------------------ end to end
 def _digest(folder: Path) -> dict[str, str]:
     return {str(p.relative_to(folder)): hashlib.sha256(p.read_bytes()).hexdigest()
@@ -345,7 +269,9 @@ def test_smoke_plan_runs_end_to_end(smoke):
         assert json.loads((run / "run.json").read_text())["status"] == "complete"
         assert (run / "synergy.csv").is_file()
     assert (experiment / "report.html").is_file() and (experiment / "summary.csv").is_file()
-    assert "| synergy rises with performance |" in (experiment / "claims.md").read_text()
+    claims = (experiment / "claims.md").read_text()
+    assert "| synergy rises with performance (primary) | HC |" in claims
+    assert "**too few runs**" in claims  # 2 short epochs: nothing after 15 000 steps, no verdict
     assert (experiment / "groups" / "sac-vs-td3-halfcheetah" / "synergy-bars.png").is_file()
 
 

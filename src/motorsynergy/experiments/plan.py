@@ -4,10 +4,13 @@ A plan file (docs/reproducing.md, "Plan files") has these tables::
 
     [plan]        name, title, description
     [defaults]    run settings shared by every run (the fields of ``motorsynergy run --config``)
-    [scales.S]    run settings of scale S (smoke, quick, paper, or any name), plus a description
+    [scales.S]    run settings of scale S (smoke, quick, paper, or any name), plus a description and
+                  optionally ``runs = [...]``: the plan runs this scale keeps (default: every run)
     [[runs]]      name, env_id, optional settings; [runs.S] settings of that run at scale S only
     [[groups]]    name, runs (run names), figures (figure kinds, ``motorsynergy plot --list``)
-    [[claims]]    name, text, test (positive | negative | greater | less), metric, runs
+    [[claims]]    name, text, test (positive | negative | greater | less), metric, runs, and the
+                  statistical choices of :mod:`motorsynergy.experiments.claims`; ``scales = [...]``
+                  limits a claim to some scales (default: every scale that keeps its runs)
 
 A run's settings are resolved in the order ``defaults < scales.S < runs[i] < runs[i].S``. Settings are
 the training fields (``epochs``, ``batch_size``, ``algo_config = {hidden = [64, 64]}``, ``seeds``, ...)
@@ -43,7 +46,19 @@ _TOP_KEYS = {"plan", "defaults", "scales", "runs", "groups", "claims"}
 _PLAN_KEYS = {"name", "title", "description"}
 _RUN_KEYS = {"name", "env_id", "description"}
 _GROUP_KEYS = {"name", "runs", "figures"}
-_CLAIM_KEYS = {"name", "text", "test", "metric", "runs", "skip_checkpoints"}
+#: A claim's keys; the statistical choices (docs/reproducing.md, 'Claims') with their types and defaults.
+_CLAIM_CHOICES: dict[str, tuple[type | tuple[type, ...], Any]] = {
+    "primary": (bool, False),
+    "from_step": (int, 0),
+    "skip_checkpoints": (int, 0),
+    "final_checkpoints": (int, 3),
+    "min_checkpoints": (int, 5),
+    "pooled": (bool, False),
+    "speed_tolerance": ((int, float), 0.10),
+    "min_rise": ((int, float), None),
+    "require_learned": (bool, None),
+}
+_CLAIM_KEYS = {"name", "text", "test", "metric", "runs", "scales", *_CLAIM_CHOICES}
 #: Pipeline settings a plan may set beside the training fields.
 _PIPELINE_KEYS = {"collect", "collect_every", "analysis_agent", "analysis"}
 #: Training fields a plan does not set: the executor sets them per job.
@@ -82,7 +97,25 @@ class Claim:
     metric: str
     runs: tuple[str, ...]
     skip_checkpoints: int = 0
-    """Leave out each run's first checkpoints before computing the metric (a declared analysis choice)."""
+    """Leave out each run's first checkpoints (after ``from_step``) before computing the metric (declared)."""
+    scales: tuple[str, ...] = ()
+    """The scales this claim is tested at (empty: every scale that keeps all of its runs)."""
+    primary: bool = False
+    """The plan's primary claim, tested at the 5 % level; every other claim is Holm-corrected."""
+    from_step: int = 0
+    """Leave out the checkpoints before this training env step (declared once, e.g. 15 000)."""
+    final_checkpoints: int = 3
+    """'Final' values (FSA, FP, FE, ...) are the mean of the last k checkpoints."""
+    min_checkpoints: int = 5
+    """A per-run correlation over checkpoints needs at least this many, else it is NaN."""
+    pooled: bool = False
+    """Pool the seeds of all named runs in one test (default: each run, a body, tested on its own)."""
+    speed_tolerance: float = 0.10
+    """Speed tasks: a run counts only if its final mean speed is within this fraction of the target."""
+    min_rise: float | None = None
+    """Development claims: a run counts only if P rose this much (default per task family)."""
+    require_learned: bool | None = None
+    """Whether the 'learned' precondition applies (default: for development metrics, Corr/DSA/ASA)."""
 
 
 @dataclass(frozen=True)
@@ -123,6 +156,25 @@ class Plan:
     runs: tuple[PlanRun, ...]
     groups: tuple[Group, ...]
     claims: tuple[Claim, ...]
+    scale_runs: Mapping[str, tuple[str, ...]] = dataclasses.field(default_factory=dict)
+    """Scale -> the run names it keeps (``runs = [...]`` under ``[scales.S]``); a scale not listed keeps all."""
+
+    def runs_at(self, scale: str) -> tuple[PlanRun, ...]:
+        """The runs ``scale`` keeps, in plan order."""
+        self.check_scale(scale)
+        kept = self.scale_runs.get(scale)
+        return self.runs if kept is None else tuple(r for r in self.runs if r.name in kept)
+
+    def groups_at(self, scale: str) -> tuple[Group, ...]:
+        """The groups whose every run ``scale`` keeps (a group with a missing run would be drawn half)."""
+        names = {r.name for r in self.runs_at(scale)}
+        return tuple(g for g in self.groups if set(g.runs) <= names)
+
+    def claims_at(self, scale: str) -> tuple[Claim, ...]:
+        """The claims tested at ``scale``: those that name it (or name no scale) and whose runs it keeps."""
+        names = {r.name for r in self.runs_at(scale)}
+        return tuple(c for c in self.claims
+                     if (not c.scales or scale in c.scales) and set(c.runs) <= names)
 
     def experiment(self, scale: str) -> str:
         """The experiment folder name of ``scale``: ``<plan>-<scale>``."""
@@ -172,7 +224,7 @@ class Plan:
         """Every (run, seed) of ``scale``, in plan order; runs with the same folder must be the same run."""
         jobs: list[Job] = []
         by_folder: dict[Path, Job] = {}
-        for run in self.runs:
+        for run in self.runs_at(scale):
             for seed in self.seeds(run, scale):
                 config = self.pipeline_config(run, scale, results, (seed,))
                 job = Job(self.name, scale, run.name, seed, config)
@@ -329,9 +381,16 @@ def load_plan(source: str | Path) -> Plan:
     if not isinstance(scales_table, Mapping) or not scales_table:
         raise check.fail("the plan needs at least one [scales.NAME] table", "scales",
                          fix="add e.g. [scales.quick] epochs = 50")
-    scales = {}
+    scales, scale_runs = {}, {}
     for scale, table in scales_table.items():
         check_experiment_name(f"{head['name']}-{scale}", where=f"{path}: [scales.{scale}]")
+        if isinstance(table, Mapping) and "runs" in table:
+            kept = table["runs"]
+            if not isinstance(kept, list) or not kept or not all(isinstance(r, str) for r in kept):
+                raise check.fail(f"runs in [scales.{scale}] must be a non-empty list of run names", "runs",
+                                 fix='e.g. runs = ["HC"]', after=_line_of(text, scale))
+            scale_runs[scale] = tuple(kept)
+            table = {k: v for k, v in table.items() if k != "runs"}
         scales[scale] = check.settings(table, f"[scales.{scale}]", after=_line_of(text, scale))
     runs = []
     for item in check.names(data.get("runs"), "runs"):
@@ -346,6 +405,11 @@ def load_plan(source: str | Path) -> Plan:
                             check.settings(own, f"run {item['name']!r}", after), per_scale,
                             str(item.get("description", ""))))
     run_names = [r.name for r in runs]
+    for scale, kept in scale_runs.items():
+        for member in kept:
+            if member not in run_names:
+                raise check.fail(f"[scales.{scale}] keeps an unknown run {member!r}"
+                                 f"{_did_you_mean(member, run_names)}", member, fix=f"use some of {run_names}")
     groups = []
     from motorsynergy.plots.kinds import KINDS
 
@@ -379,18 +443,62 @@ def load_plan(source: str | Path) -> Plan:
             raise check.fail(f"claim {item['name']!r}: test {test!r} compares exactly two runs", "runs",
                              fix='runs = ["A", "B"] (A greater/less than B)',
                              after=_line_of(text, str(item["name"])))
-        skip = item.get("skip_checkpoints", 0)
-        if not isinstance(skip, int) or skip < 0:
-            raise check.fail(f"claim {item['name']!r}: skip_checkpoints must be a whole number >= 0",
-                             "skip_checkpoints", fix="e.g. skip_checkpoints = 1",
-                             after=_line_of(text, str(item["name"])))
+        choices = _claim_choices(check, item, text)
+        claim_scales = item.get("scales", [])
+        if not isinstance(claim_scales, list) or any(sc not in scales for sc in claim_scales):
+            raise check.fail(f"claim {item['name']!r}: scales must be a list of the plan's scales", "scales",
+                             fix=f"use some of {sorted(scales)}", after=_line_of(text, str(item["name"])))
         claims.append(Claim(str(item["name"]), str(item.get("text", "")), test, str(item.get("metric", "")),
-                            members, skip))
+                            members, scales=tuple(claim_scales), **choices))
+        _check_claim_metric(check, claims[-1], text)
     plan = Plan(str(head["name"]), str(head.get("title", head["name"])), str(head.get("description", "")), path,
                 defaults, scales, {s: str(t.get("description", "")) for s, t in scales_table.items()},
-                tuple(runs), tuple(groups), tuple(claims))
+                tuple(runs), tuple(groups), tuple(claims), scale_runs)
+    for scale in plan.scales:
+        primary = [c.name for c in plan.claims_at(scale) if c.primary]
+        if len(primary) > 1:
+            raise check.fail(f"scale {scale!r} has {len(primary)} primary claims {primary}", "primary",
+                             fix="mark one claim primary = true per scale (the others are Holm-corrected)")
     _check_runs(plan)
     return plan
+
+
+def _claim_choices(check: _Checker, item: Mapping[str, Any], text: str) -> dict[str, Any]:
+    """A claim's statistical choices, type-checked (a bool is not a number here)."""
+    out: dict[str, Any] = {}
+    after = _line_of(text, str(item["name"]))
+    for key, (kind, default) in _CLAIM_CHOICES.items():
+        value = item.get(key, default)
+        numeric = kind is not bool and isinstance(value, bool)
+        if value is not None and (numeric or not isinstance(value, kind)):
+            raise check.fail(f"claim {item['name']!r}: {key} must be {_kind_name(kind)}, got {value!r}", key,
+                             fix=f"e.g. {key} = {default if default is not None else 500}", after=after)
+        if isinstance(value, int | float) and not isinstance(value, bool) and value < 0:
+            raise check.fail(f"claim {item['name']!r}: {key} must be >= 0, got {value!r}", key,
+                             fix=f"e.g. {key} = {default if default is not None else 500}", after=after)
+        out[key] = value
+    for key in ("final_checkpoints", "min_checkpoints"):
+        if out[key] < 1:
+            raise check.fail(f"claim {item['name']!r}: {key} must be >= 1", key, fix=f"e.g. {key} = 3",
+                             after=after)
+    return out
+
+
+def _kind_name(kind: type | tuple[type, ...]) -> str:
+    return {bool: "true or false", int: "a whole number"}.get(kind, "a number")  # type: ignore[call-overload]
+
+
+def _check_claim_metric(check: _Checker, claim: Claim, text: str) -> None:
+    from motorsynergy.experiments.claims import CLAIM_METRICS
+
+    after = _line_of(text, claim.name)
+    if claim.metric not in CLAIM_METRICS:
+        raise check.fail(f"claim {claim.name!r}: unknown metric {claim.metric!r}"
+                         f"{_did_you_mean(claim.metric, CLAIM_METRICS)}", "metric",
+                         fix=f"use one of {list(CLAIM_METRICS)}", after=after)
+    if claim.primary and claim.test in ("positive", "negative") and len(claim.runs) > 1 and not claim.pooled:
+        raise check.fail(f"claim {claim.name!r}: a primary claim is one test: name one run, or set pooled = true",
+                         "primary", fix='runs = ["HC"]', after=after)
 
 
 def _check_runs(plan: Plan) -> None:

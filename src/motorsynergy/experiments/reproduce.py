@@ -75,8 +75,8 @@ def finished_earlier(job: Job, status: Path) -> bool:
     if record.get("state") != "done" or record.get("fingerprint") != job_fingerprint(job):
         return False
     run = job.run_dir
-    if not (run / "synergy.csv").is_file() or not (run / "run.json").is_file():
-        return False
+    if not all((run / name).is_file() for name in ("synergy.csv", "checkpoints.csv", "run.json")):
+        return False  # checkpoints.csv: written by this version's analysis (an older one is analysed again)
     try:
         return read_run_json(run).get("status") == "complete"
     except MotorsynergyError:
@@ -414,7 +414,7 @@ def run_local(plan: Plan, jobs: Sequence[Job], results: str | Path, experiment: 
 def finish_plan(plan: Plan, scale: str, results: str | Path, progress: Progress | None = None) -> dict[str, Any]:
     """Summarise the experiment, write its report, draw the plan's group figures and test its claims."""
     from motorsynergy.experiments.analyze import summarize_stage
-    from motorsynergy.experiments.claims import write_claims
+    from motorsynergy.experiments.claims_report import write_claims
     from motorsynergy.experiments.report import report_stage
 
     progress = progress or Progress()
@@ -451,7 +451,7 @@ def draw_group_figures(plan: Plan, scale: str, results: str | Path) -> list[Path
 
     experiment = Path(results) / plan.experiment(scale)
     written = []
-    for group in plan.groups:
+    for group in plan.groups_at(scale):
         groups = group_runs(plan, scale, results, group.runs)
         if not groups:
             continue

@@ -24,6 +24,13 @@ import numpy as np
 
 from motorsynergy.errors import MotorsynergyError
 from motorsynergy.rundata import Rollouts, load_rollouts, read_run_json, rollout_files
+from motorsynergy.synergy.checkpoints import (
+    checkpoint_row,
+    checkpoint_table_path,
+    epoch_length,
+    motion_stats,
+    write_checkpoint_table,
+)
 from motorsynergy.synergy.decompose import (
     Method,
     SynergyDecomposition,
@@ -127,6 +134,10 @@ class CheckpointSynergy:
     ``max_length`` for equal-length files)."""
     spatiotemporal: SynergyDecomposition
     spatial: SynergyDecomposition
+    fixed_window: Window | None = None
+    """The robustness window (:attr:`AnalysisSettings.robust_length` steps from ``start``)."""
+    fixed: SynergyDecomposition | None = None
+    """The spatiotemporal decomposition on :attr:`fixed_window` (``SA_fixed``)."""
 
 
 def analyze_checkpoint(
@@ -196,12 +207,26 @@ def analyze_checkpoint(
             fix="lower the window start (--start) or collect longer episodes",
         )
     aligned = win if settings.align_joint is None else phase_align(win, settings.align_joint)
+    spatiotemporal = spatiotemporal_synergy(aligned, window.n_components, where=where)
+    fixed_window, fixed = window, spatiotemporal
+    if settings.window == "distance":
+        fixed_window = place_window(m_rule, settings.robust_length, settings.start, settings.n_components,
+                                    max_length=settings.max_length)
+        fixed_win = actions[:, fixed_window.start : fixed_window.start + fixed_window.length]
+        if fixed_win.shape[1] == fixed_window.length:
+            if settings.align_joint is not None:
+                fixed_win = phase_align(fixed_win, settings.align_joint)
+            fixed = spatiotemporal_synergy(fixed_win, fixed_window.n_components, where=where)
+        else:
+            fixed = None
     return CheckpointSynergy(
         epoch=int(rollouts.epoch),
         window=window,
         common_length=m_rule,
-        spatiotemporal=spatiotemporal_synergy(aligned, window.n_components, where=where),
+        spatiotemporal=spatiotemporal,
         spatial=spatial_synergy(win, where=where),
+        fixed_window=fixed_window,
+        fixed=fixed,
     )
 
 
@@ -286,6 +311,7 @@ def analyze_run(
             fix="collect rollouts first (or import legacy data with `motorsynergy import-legacy`)",
         )
     results: list[tuple[CheckpointSynergy, dict[str, float]]] = []
+    motion: list[dict[str, float]] = []
     carried = initial_length
     # final -> first, the reference order (docs/reference.md, 'Synergy CSV'), for the window carry-over ('Synergy
     # settings table')
@@ -300,9 +326,11 @@ def analyze_run(
             _stat(rollouts, "pure_return_mean", path, required=False),
         )
         results.append((result, indices))
+        motion.append(motion_stats(rollouts, settings.dt))
     if no_div:
         p_training_order = np.array([ind["P"] for _, ind in reversed(results)])
         drop = divergent_checkpoints(p_training_order, settings.div_rate)[::-1]
+        motion = [m for m, d in zip(motion, drop, strict=True) if not d]
         results = [r for r, d in zip(results, drop, strict=True) if not d]
     rows, long_rows = [], []
     for result, ind in results:
@@ -318,6 +346,9 @@ def analyze_run(
         long_rows.extend(_long_rows(name, result, ind))
     out = synergy_csv_path(run, no_div=no_div)
     write_csv(out.with_name(out.stem.replace("synergy", "synergy_long") + ".csv"), LONG_COLUMNS, long_rows)
+    write_checkpoint_table(checkpoint_table_path(run, no_div=no_div),
+                           [checkpoint_row(r, ind, m, epoch_length(meta)) for (r, ind), m in
+                            zip(results, motion, strict=True)])
     return write_csv(out, SYNERGY_COLUMNS, rows)
 
 

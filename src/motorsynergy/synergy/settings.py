@@ -67,6 +67,17 @@ class AnalysisSettings:
     div_rate: float = 0.4
     """Relative jump of P above which a checkpoint counts as divergent (docs/reference.md, 'Divergence
     removal')."""
+    fixed_check_length: int = 100
+    """Length of the robustness window of the distance rule: ``SA_fixed`` in ``checkpoints.csv`` is the
+    spatiotemporal area on ``[start, start + fixed_check_length)`` at every checkpoint, so that a window
+    shrinking as the agent speeds up (the distance rule) cannot by itself raise SA (docs/reproducing.md,
+    'Robustness'). 100 steps is the distance window of a cheetah running at 5 m/s. Fixed-rule agents use
+    their own window (``SA_fixed == SA``)."""
+
+    @property
+    def robust_length(self) -> int:
+        """The window length of ``SA_fixed``: the fixed rule's own, else :attr:`fixed_check_length`."""
+        return int(self.length) if self.window == "fixed" else int(self.fixed_check_length)
 
     def __post_init__(self) -> None:
         where = f"analysis settings for {self.agent!r}"

@@ -8,6 +8,10 @@ Across the runs of one agent and algorithm: mean and population std (ddof 0) of 
 correlations across runs between {FSA, DSA, ASA} and {FP, FPI, FE, FPP, FPPI}. Correlations are
 averaged as raw r (no Fisher z), as in the reference. Constant series give NaN correlations.
 
+A correlation *over checkpoints* (``Corr SA_X`` of one run) needs at least
+:data:`MIN_CHECKPOINTS_FOR_CORRELATION` (5) checkpoints: through 2 points r is always +-1, through 3 or
+4 it is nearly as arbitrary; with fewer it is NaN and a :class:`TooFewCheckpointsWarning` says why.
+
 Correlations *across runs* need at least :data:`MIN_RUNS_FOR_CORRELATION` (3) runs: through two
 points any line fits, so r is always +-1 and says nothing. With fewer runs those columns are NaN
 and a :class:`TooFewRunsWarning` says why (the pipeline and ``motorsynergy summarize`` print it).
@@ -29,10 +33,12 @@ from motorsynergy.synergy.analysis import SYNERGY_COLUMNS, find_runs, synergy_cs
 from motorsynergy.synergy.tables import read_csv, write_csv
 
 __all__ = [
+    "MIN_CHECKPOINTS_FOR_CORRELATION",
     "MIN_RUNS_FOR_CORRELATION",
     "POPULATION_COLUMNS",
     "RUN_COLUMNS",
     "SUMMARY_COLUMNS",
+    "TooFewCheckpointsWarning",
     "TooFewRunsWarning",
     "consistent_name",
     "pearson",
@@ -107,6 +113,12 @@ POPULATION_COLUMNS = (
 _INDICES = ("P", "PI", "E", "PP", "PPI")
 #: Fewest runs for a correlation across runs (two points always give r = +-1).
 MIN_RUNS_FOR_CORRELATION = 3
+#: Fewest checkpoints for a run's correlation over training (Corr SA_P, ...).
+MIN_CHECKPOINTS_FOR_CORRELATION = 5
+
+
+class TooFewCheckpointsWarning(UserWarning):
+    """A run's correlations over checkpoints were left NaN: it has fewer than five checkpoints."""
 
 
 class TooFewRunsWarning(UserWarning):
@@ -150,6 +162,11 @@ def pearson(x: Sequence[float], y: Sequence[float]) -> float:
 def run_summary(trial: str, table: dict[str, np.ndarray]) -> dict[str, object]:
     """One row of :data:`RUN_COLUMNS` from a run's columns **in training order** (first to final)."""
     sa = table["Surface Area"]
+    few = sa.shape[0] < MIN_CHECKPOINTS_FOR_CORRELATION
+    if few:
+        warnings.warn(f"{trial}: {sa.shape[0]} checkpoint(s), so its correlations over training (Corr SA_P, ...) "
+                      f"are NaN: they need at least {MIN_CHECKPOINTS_FOR_CORRELATION} (through two points r is "
+                      "always +-1); keep more checkpoints", TooFewCheckpointsWarning, stacklevel=2)
     row: dict[str, object] = {
         "Trials": trial,
         "FSA": float(sa[-1]),
@@ -158,7 +175,7 @@ def run_summary(trial: str, table: dict[str, np.ndarray]) -> dict[str, object]:
     }
     for x in _INDICES:
         row[f"F{x}"] = float(table[x][-1])
-        row[f"Corr SA_{x}"] = pearson(sa, table[x])
+        row[f"Corr SA_{x}"] = float("nan") if few else pearson(sa, table[x])
     return row
 
 
