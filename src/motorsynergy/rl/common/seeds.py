@@ -9,6 +9,13 @@ Two ways to hold N independent learner states (each seed equals its own single-s
 
 The training loop only calls the methods of :class:`SeedBatch`; which class holds the states is decided once,
 by :func:`seed_batch`.
+
+The metrics of each step stay on the device until :meth:`SeedBatch.stack_metrics` stacks an epoch's of them
+in one jitted call and reads them once (reading them step by step cost 94-152 µs per env step on a 2-core
+CPU: docs/benchmarks.md, 'Per-call overhead'). The learning call itself keeps its exact signature
+(state, five batch arrays, observation): any other layout of its inputs, a packed batch or a packed
+state, lets XLA fuse the update differently, and its numbers move by one ulp, which a chaotic training
+run then turns into another learning curve.
 """
 
 from __future__ import annotations
@@ -42,6 +49,8 @@ class SeedBatch:
         self.n_seeds = int(n_seeds)
         self.step_fn, self.act_fn, self.eval_fn = self._jit(step_one, act_one, eval_one)
         self.state: Any = None
+        #: ``[step][name] -> array`` stacked to ``{name: (steps, ...)}`` on the device, in one call
+        self._stack = jax.jit(lambda steps: {name: jnp.stack([m[name] for m in steps]) for name in steps[0]})
 
     def _jit(self, step_one: StepOne, act_one: ActOne, eval_one: EvalOne) -> tuple[Any, Any, Any]:
         raise NotImplementedError
@@ -98,8 +107,10 @@ class VmappedSeeds(SeedBatch):
         return metrics, np.asarray(action)
 
     def stack_metrics(self, per_step: list[Any], names: Sequence[str]) -> dict[str, np.ndarray]:
-        host = jax.device_get(per_step)
-        return {name: np.stack([m[name] for m in host]) for name in names}
+        if not per_step:
+            return {name: np.zeros((0, self.n_seeds), np.float32) for name in names}
+        host = jax.device_get(self._stack(per_step))  # (steps, n_seeds) each
+        return {name: np.asarray(host[name]) for name in names}
 
     def eval_actions(self, obs: np.ndarray) -> np.ndarray:
         return np.asarray(self.eval_fn(self.state, obs))
@@ -128,8 +139,10 @@ class LoopedSeeds(SeedBatch):
         return [o[1] for o in out], np.stack([np.asarray(o[2]) for o in out])
 
     def stack_metrics(self, per_step: list[Any], names: Sequence[str]) -> dict[str, np.ndarray]:
-        host = jax.device_get(per_step)
-        return {name: np.array([[m[k][name] for k in range(self.n_seeds)] for m in host]) for name in names}
+        if not per_step:
+            return {name: np.zeros((0, self.n_seeds), np.float32) for name in names}
+        per_seed = [jax.device_get(self._stack([m[k] for m in per_step])) for k in range(self.n_seeds)]
+        return {name: np.stack([np.asarray(p[name]) for p in per_seed], axis=1) for name in names}
 
     def eval_actions(self, obs: np.ndarray) -> np.ndarray:
         return np.stack([np.asarray(self.eval_fn(st, o)) for st, o in zip(self.state, obs, strict=True)])
