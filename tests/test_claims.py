@@ -292,3 +292,14 @@ def test_a_scale_keeps_some_runs_and_only_their_claims(tmp_path):
     with warnings.catch_warnings():
         warnings.simplefilter("error")
         load_plan("paper1")  # the shipped plans load cleanly
+
+
+def test_a_seed_folder_linked_to_another_counts_once(tmp_path):
+    import shutil
+
+    plan = _planted(tmp_path, lambda seed: 0.7 + 0.03 * seed)
+    run = next(j.run_dir for j in plan.jobs("s", tmp_path) if j.run == "A" and j.seed == 2)
+    shutil.rmtree(run)
+    run.symlink_to(run.parent / "seed-1", target_is_directory=True)
+    rise = _by_claim(evaluate_claims(plan, "s", tmp_path))["rise"]
+    assert len(rise.sides[0]) == 5 and "also linked as seed 2, counted once" in rise.sides[0][0].note

@@ -98,6 +98,10 @@ _MUJOCO_GL = {"Linux": ("glx", "egl", "osmesa"), "Windows": ("wgl",), "Darwin": 
 _MUJOCO_GL_ANY = ("", "enable", "enabled", "on", "true", "1", "glfw", "disable", "disabled", "off", "false", "0")
 
 
+#: Commands that compile JAX programs (they keep them in the persistent cache).
+_COMPILING_COMMANDS = ("train", "run", "demo", "collect", "play")
+
+
 def check_environment() -> None:
     """Refuse environment variables that would make a dependency fail later with a traceback."""
     import os
@@ -128,6 +132,10 @@ def main(argv: Sequence[str] | None = None) -> int:
         sys.argv = ["motorsynergy", *argv]
     try:
         check_environment()
+        if args.command in _COMPILING_COMMANDS:
+            from motorsynergy.rollouts.dispatch import use_compilation_cache
+
+            use_compilation_cache()  # repeated runs of the same shapes compile once
         return int(args.func(args) or 0)
     except MotorsynergyError as exc:
         print(f"motorsynergy {args.command}: error: {exc}", file=sys.stderr)

@@ -30,6 +30,10 @@ def _run(args: argparse.Namespace) -> int:
 
     if args.agents:
         load_agents(args.agents)
+    if args.set and not args.describe:
+        raise MotorsynergyError("--set changes the parameters of the id that --describe prints; nothing to change "
+                                "in a list", where="--set", fix="add --describe ID, e.g. --describe HalfCheetah "
+                                "--set mass_scale=2")
     if args.describe:
         overrides = parse_overrides(args.set)
         try:

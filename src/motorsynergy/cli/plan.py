@@ -72,7 +72,24 @@ def _handler(args: argparse.Namespace) -> int:
         else:
             gpu = "no GPU speed measured here (pass --gpu-speed; docs/benchmarks.md)"
         print(f"  GPU, the seeds of each run vmapped in one process ({len(by_run)} processes): {gpu}")
+        _print_power(plan, scale)
     return 0
+
+
+def _print_power(plan: object, scale: str) -> None:
+    """Each claim test's minimum detectable effect at this scale's seeds (docs/reproducing.md, 'Power')."""
+    from motorsynergy.experiments.claims import POWER, design_power
+
+    rows = design_power(plan, scale)  # type: ignore[arg-type]
+    if not rows:
+        return
+    print(f"  claims: the smallest effect each test finds with power {POWER:.1f} (d = effect / seed-to-seed sd; "
+          "a correlation claim's effect is mean Fisher z)")
+    for r in rows:
+        n = " vs ".join(str(k) for k in r["n"])
+        mark = " (primary)" if r["primary"] else ""
+        d = "too few seeds" if r["mde_d"] != r["mde_d"] else f"d >= {r['mde_d']:.2f}"
+        print(f"    {r['claim']}{mark} [{r['label']}]: {n} seeds, one-sided alpha {r['alpha']:.3g}: {d}")
 
 
 def register(subparsers: argparse._SubParsersAction) -> None:

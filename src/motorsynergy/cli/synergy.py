@@ -37,8 +37,8 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         "synergy",
         help="synergies (PCA, NMF) of any (episodes, time, channels) recording",
         description="Spatial, spatiotemporal or temporal synergies of a .npy/.npz/.csv recording: prints the "
-        "VAF (or R²) curve for k = 1..K, its area and the number of synergies (smallest k with VAF >= 90 %%, "
-        "the same with every channel >= 75 %%, the knee), and writes the curve as CSV (one row per k, then "
+        "VAF (or R²) curve for k = 1..K, its area and the number of synergies (smallest k with VAF >= 90 %, "
+        "the same with every channel >= 75 %, the knee), and writes the curve as CSV (one row per k, then "
         "a row 'area'). See docs/synergy.md.",
     )
     parser.add_argument("file", help=".npy (episodes, steps, channels), .npz, or .csv (rows = samples)")

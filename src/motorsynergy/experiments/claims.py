@@ -303,3 +303,30 @@ def evaluate_claims(plan: Plan, scale: str, results: str | Path) -> list[ClaimTe
              for label, sides in _sides(plan, scale, results, claim)]
     _decide(tests)
     return tests
+
+
+def design_power(plan: Plan, scale: str) -> list[dict[str, Any]]:
+    """What each claim test at ``scale`` can detect if every seed does the task: the minimum detectable
+    standardised effect d (effect / seed-to-seed sd) at power :data:`POWER`, at the level the test faces
+    (:data:`ALPHA` for the primary claim, ALPHA / m, Holm's first step, for the m others)."""
+    from motorsynergy.synergy.stats import mde_one_sample, mde_two_sample
+
+    rows = []
+    for claim in plan.claims_at(scale):
+        seeds = {name: len(plan.seeds(plan.get_run(name), scale)) for name in claim.runs}
+        if claim.test in ("greater", "less"):
+            a, b = claim.runs
+            tests = [(f"{a} vs {b}", [seeds[a], seeds[b]])]
+        elif claim.pooled or len(claim.runs) == 1:
+            tests = [(", ".join(claim.runs), [sum(seeds.values())])]
+        else:
+            tests = [(name, [seeds[name]]) for name in claim.runs]
+        rows += [{"claim": claim.name, "label": label, "primary": claim.primary, "n": n, "metric": claim.metric}
+                  for label, n in tests]
+    secondary = sum(not r["primary"] for r in rows)
+    for row in rows:
+        alpha = ALPHA if row["primary"] else ALPHA / max(secondary, 1)
+        n = row["n"]
+        row["alpha"] = alpha
+        row["mde_d"] = mde_one_sample(n[0], alpha, POWER) if len(n) == 1 else mde_two_sample(*n, alpha, POWER)
+    return rows

@@ -271,6 +271,12 @@ def _train_config(settings: Mapping[str, Any], where: str) -> Any:
     return TrainConfig(**values, algo_config=config_type(**algo_values))
 
 
+def run_slug(text: str) -> str:
+    """A run name as a file name: lower case, letters and digits, runs of others as one ``-``."""
+    keep = "".join(c if c.isalnum() else "-" for c in text.lower())
+    return "-".join(p for p in keep.split("-") if p)
+
+
 def _did_you_mean(word: str, choices: Any) -> str:
     close = difflib.get_close_matches(str(word), [str(c) for c in choices], n=1)
     return f" (did you mean {close[0]!r}?)" if close else ""
@@ -405,6 +411,13 @@ def load_plan(source: str | Path) -> Plan:
                             check.settings(own, f"run {item['name']!r}", after), per_scale,
                             str(item.get("description", ""))))
     run_names = [r.name for r in runs]
+    slugs: dict[str, str] = {}
+    for name in run_names:  # job logs and status files are named by the slug: two runs must not share one
+        slug = run_slug(name)
+        if slug in slugs:
+            raise check.fail(f"runs {slugs[slug]!r} and {name!r} would share the job files jobs/{slug}-seed-K.log",
+                             name, fix="rename one so that the names differ in letters or digits")
+        slugs[slug] = name
     for scale, kept in scale_runs.items():
         for member in kept:
             if member not in run_names:

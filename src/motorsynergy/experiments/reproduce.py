@@ -31,7 +31,7 @@ from pathlib import Path
 from typing import Any, TextIO
 
 from motorsynergy.errors import MotorsynergyError
-from motorsynergy.experiments.plan import Job, Plan, load_plan
+from motorsynergy.experiments.plan import Job, Plan, load_plan, run_slug
 from motorsynergy.experiments.progress import Progress, format_seconds
 
 __all__ = ["JOB_STAGES", "JobResult", "ReproduceResult", "find_job", "finish_plan", "reproduce", "run_job",
@@ -152,8 +152,7 @@ class ReproduceResult:
 
 
 def _slug(text: str) -> str:
-    keep = "".join(c if c.isalnum() else "-" for c in text.lower())
-    return "-".join(p for p in keep.split("-") if p)
+    return run_slug(text)
 
 
 def jobs_dir(experiment: Path) -> Path:

@@ -66,9 +66,10 @@ def main(argv: list[str] | None = None) -> int:
     # background job, a batch system): an ignored signal is inherited, and Python then sets no handler.
     signal.signal(signal.SIGINT, signal.default_int_handler)
 
-    from motorsynergy.rollouts.dispatch import prefer_single_threaded_xla
+    from motorsynergy.rollouts.dispatch import prefer_single_threaded_xla, use_compilation_cache
 
     prefer_single_threaded_xla()  # before JAX starts
+    use_compilation_cache()  # the plan's other jobs compiled the same programs
     from motorsynergy.errors import MotorsynergyError
     from motorsynergy.experiments.plan import load_plan
     from motorsynergy.experiments.progress import Progress

@@ -15,7 +15,8 @@ from __future__ import annotations
 import os
 import sys
 
-__all__ = ["XLA_SINGLE_THREAD", "prefer_single_threaded_xla", "prefer_sync_dispatch"]
+__all__ = ["XLA_SINGLE_THREAD", "compilation_cache_dir", "prefer_single_threaded_xla", "prefer_sync_dispatch",
+           "use_compilation_cache"]
 
 #: One single-threaded XLA process per core is fastest for these small networks (ecosystem measurements).
 XLA_SINGLE_THREAD = "--xla_cpu_multi_thread_eigen=false intra_op_parallelism_threads=1"
@@ -32,3 +33,32 @@ def prefer_sync_dispatch() -> None:
     import jax
 
     jax.config.update("jax_cpu_enable_async_dispatch", False)
+
+
+def compilation_cache_dir() -> str:
+    """Where compiled XLA programs are kept between processes: ``$JAX_COMPILATION_CACHE_DIR``, else
+    ``$XDG_CACHE_HOME/motorsynergy/xla`` (``~/.cache/motorsynergy/xla``)."""
+    if os.environ.get("JAX_COMPILATION_CACHE_DIR"):
+        return os.environ["JAX_COMPILATION_CACHE_DIR"]
+    base = os.environ.get("XDG_CACHE_HOME") or os.path.join(os.path.expanduser("~"), ".cache")
+    return os.path.join(base, "motorsynergy", "xla")
+
+
+def use_compilation_cache() -> None:
+    """Keep compiled programs on disk, so that the jobs of a plan (same shapes, new processes) compile once.
+
+    Every job process of ``reproduce`` compiles the same SAC step, policy and evaluation functions; from
+    the cache the later jobs load them instead (docs/benchmarks.md, 'Start-up'). Programs that compile
+    in under 0.2 s (``JAX_PERSISTENT_CACHE_MIN_COMPILE_TIME_SECS``) are not stored; set
+    ``JAX_COMPILATION_CACHE_DIR`` to keep them elsewhere.
+    """
+    directory = compilation_cache_dir()
+    seconds = os.environ.get("JAX_PERSISTENT_CACHE_MIN_COMPILE_TIME_SECS", "0.2")
+    if "jax" not in sys.modules:  # read by JAX when it is imported (and by the processes this one starts)
+        os.environ.setdefault("JAX_COMPILATION_CACHE_DIR", directory)
+        os.environ.setdefault("JAX_PERSISTENT_CACHE_MIN_COMPILE_TIME_SECS", seconds)
+        return
+    import jax
+
+    jax.config.update("jax_compilation_cache_dir", directory)
+    jax.config.update("jax_persistent_cache_min_compile_time_secs", float(seconds))

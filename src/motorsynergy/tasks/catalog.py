@@ -23,7 +23,7 @@ _INTERNAL = ("self", "env_id", "analysis_agent", "render_mode", "width", "height
 
 
 def filter_ids(patterns: Sequence[str], ids: Iterable[str] | None = None) -> list[str]:
-    """The ids matching any pattern: a glob (``*Squat*-v0``) or else a case-insensitive substring (``ant``).
+    """The ids matching any pattern: a glob (``*Squat*-v0``) or else a substring (``ant``), both in any case.
 
     A family name is also an exact match (``HalfCheetah`` lists that family's ids). No pattern: all ids.
 
@@ -36,14 +36,14 @@ def filter_ids(patterns: Sequence[str], ids: Iterable[str] | None = None) -> lis
     out = []
     for pattern in patterns:
         if any(c in pattern for c in "*?["):
-            hits = [i for i in ids if fnmatch.fnmatchcase(i, pattern)]
+            hits = [i for i in ids if fnmatch.fnmatchcase(i.lower(), pattern.lower())]  # any case, like substrings
         else:
             hits = [i for i in ids if pattern.lower() in i.lower()]
         if not hits:
             close = difflib.get_close_matches(pattern, [*ids, *FAMILIES], n=5, cutoff=0.5)
             raise MotorsynergyError(
                 f"no environment id matches {pattern!r}" + (f"; closest: {', '.join(close)}" if close else ""),
-                where="motorsynergy envs",
+                where=f"pattern {pattern!r}",
                 fix="give part of an id (envs Ant), a glob (envs '*Squat*'), or no pattern for all")
         out += [i for i in hits if i not in out]
     return out

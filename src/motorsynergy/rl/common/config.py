@@ -14,8 +14,8 @@ from typing import Any, Literal
 
 from motorsynergy.errors import MotorsynergyError
 
-__all__ = ["MATMUL_DTYPES", "TrainConfig", "check_hidden", "check_matmul_dtype", "check_positive",
-           "config_to_dict", "default_config", "flag_of"]
+__all__ = ["MATMUL_DTYPES", "TrainConfig", "check_field_types", "check_hidden", "check_matmul_dtype",
+           "check_positive", "config_to_dict", "default_config", "flag_of"]
 
 #: Allowed ``matmul_dtype`` values of the learners' configs (see ``rl/common/networks.py``).
 MATMUL_DTYPES = ("float32", "bfloat16")
@@ -24,6 +24,78 @@ MATMUL_DTYPES = ("float32", "bfloat16")
 def flag_of(name: str, prefix: str = "--") -> str:
     """The command-line flag of a config field: ``flag_of("batch_size")`` -> ``"--batch-size"``."""
     return prefix + name.replace("_", "-")
+
+
+def _type_ok(value: Any, hint: Any) -> bool:
+    """Whether ``value`` fits the annotation ``hint`` (a whole number for int, never a bool for a number)."""
+    import numbers
+    import types
+    import typing
+
+    origin, args = typing.get_origin(hint), typing.get_args(hint)
+    if hint is Any:
+        return True
+    if origin in (typing.Union, types.UnionType):
+        return any(_type_ok(value, a) for a in args)
+    if hint is type(None):
+        return value is None
+    if origin is Literal:
+        return value in args
+    if hint is bool:
+        return isinstance(value, bool | np_bool())
+    if hint is int:
+        return isinstance(value, numbers.Integral) and not isinstance(value, bool)
+    if hint is float:
+        return isinstance(value, numbers.Real) and not isinstance(value, bool) and value == value * 1.0
+    if hint is str:
+        return isinstance(value, str)
+    if origin is tuple:
+        if not isinstance(value, tuple | list):
+            return False
+        if len(args) == 2 and args[1] is Ellipsis:
+            return all(_type_ok(v, args[0]) for v in value)
+        return len(args) == len(value) and all(_type_ok(v, a) for v, a in zip(value, args, strict=True))
+    if origin is dict or hint is dict:
+        return isinstance(value, dict)
+    return True  # a type this check does not know: left to the config's own validation
+
+
+def np_bool() -> type:
+    import numpy as np
+
+    return np.bool_
+
+
+def _type_name(hint: Any) -> str:
+    import typing
+
+    origin, args = typing.get_origin(hint), typing.get_args(hint)
+    if origin is Literal:
+        return "one of " + ", ".join(repr(a) for a in args)
+    if origin is tuple:
+        plural = {int: "whole numbers", float: "numbers", str: "strings"}
+        return f"a list of {plural.get(args[0], 'values')}" if args and args[-1] is Ellipsis else "a list"
+    names = {int: "a whole number", float: "a number", bool: "true or false", str: "a string", dict: "a table"}
+    if args and origin is not None:
+        return " or ".join(_type_name(a) if a is not type(None) else "null" for a in args)
+    return names.get(hint, getattr(hint, "__name__", str(hint)))
+
+
+def check_field_types(config: Any, where: str, flag_prefix: str = "--") -> None:
+    """Refuse a field whose value does not have its annotated type, naming the field and the expected type.
+
+    Why: Python does not check dataclass annotations, so ``epochs = 1.5`` (a file or a plan) or
+    ``hidden = "64"`` would otherwise train something else than asked (2 epochs, a (6, 4) network).
+    """
+    import typing
+
+    hints = typing.get_type_hints(type(config))
+    for f in dataclasses.fields(config):
+        value = getattr(config, f.name)
+        hint = hints.get(f.name, Any)
+        if not _type_ok(value, hint):
+            raise MotorsynergyError(f"{f.name} must be {_type_name(hint)}, got {value!r}", where=where,
+                                    fix=f"give {flag_of(f.name, flag_prefix)} {_type_name(hint)}")
 
 
 def check_positive(where: str, flag_prefix: str = "--", **values: float) -> None:
@@ -109,6 +181,7 @@ class TrainConfig:
 
     def __post_init__(self) -> None:
         where = "training config"
+        check_field_types(self, where)
         check_positive(
             where,
             epochs=self.epochs,

@@ -6,7 +6,7 @@ from dataclasses import dataclass
 from typing import Any, Literal
 
 from motorsynergy.errors import MotorsynergyError
-from motorsynergy.rl.common.config import check_hidden, check_matmul_dtype, check_positive
+from motorsynergy.rl.common.config import check_field_types, check_hidden, check_matmul_dtype, check_positive
 
 __all__ = ["SACConfig", "default_config"]
 
@@ -50,6 +50,7 @@ class SACConfig:
 
     def __post_init__(self) -> None:
         where = "SAC config"
+        check_field_types(self, where, "--algo-config.")
         object.__setattr__(self, "hidden", check_hidden(where, self.hidden))
         check_matmul_dtype(where, self.matmul_dtype)
         check_positive(where, "--algo-config.",

@@ -6,7 +6,7 @@ from dataclasses import dataclass
 from typing import Any, Literal
 
 from motorsynergy.errors import MotorsynergyError
-from motorsynergy.rl.common.config import check_hidden, check_matmul_dtype, check_positive
+from motorsynergy.rl.common.config import check_field_types, check_hidden, check_matmul_dtype, check_positive
 
 __all__ = ["VARIANTS", "TD3Config", "default_config"]
 
@@ -53,6 +53,7 @@ class TD3Config:
 
     def __post_init__(self) -> None:
         where = "TD3 config"
+        check_field_types(self, where, "--algo-config.")
         object.__setattr__(self, "hidden", check_hidden(where, self.hidden))
         check_matmul_dtype(where, self.matmul_dtype)
         if self.variant not in VARIANTS:

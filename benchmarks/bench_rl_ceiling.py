@@ -1,0 +1,119 @@
+"""What share of one core's arithmetic ceiling the SAC training loop uses, and where the rest of a step goes.
+
+In one process, on one core (run it under ``taskset -c N``), for each network width:
+
+* **ceiling**: the single-thread float32 matmul rate, GFLOP/s of a jitted 1024x1024x1024 product;
+* **flops per env step**: XLA's own count (``cost_analysis``) of the jitted learning call (one SAC update
+  and the next exploration action);
+* **loop**: env steps/s of the training loop (``Trainer._collect``: env step, buffer insert and sample,
+  the jitted call, reading the action), wall time and CPU time of the process;
+* **components**, each timed alone: the env step with a random action, the buffer sample, the jitted call
+  on a fixed batch (synchronised), and the end-of-epoch metric read per step;
+* **share** = flops per step x loop steps/s / ceiling.
+
+Run from the repository root (XLA single-threaded, as the jobs run)::
+
+    XLA_FLAGS="--xla_cpu_multi_thread_eigen=false intra_op_parallelism_threads=1" \\
+        taskset -c 1 .venv/bin/python benchmarks/bench_rl_ceiling.py --hidden 256 64 --steps 2000
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import platform
+import tempfile
+import time
+from pathlib import Path
+
+import jax
+import jax.numpy as jnp
+import numpy as np
+
+from motorsynergy.rl import SACConfig, TrainConfig, Trainer
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+def timed(fn, repeats: int = 1) -> tuple[float, float]:
+    """(wall s, CPU s of this process) of ``repeats`` calls, the best of three."""
+    best = (np.inf, np.inf)
+    for _ in range(3):
+        w, c = time.perf_counter(), time.process_time()
+        for _ in range(repeats):
+            fn()
+        best = min(best, (time.perf_counter() - w, time.process_time() - c))
+    return best
+
+
+def matmul_ceiling(n: int = 1024) -> float:
+    """Single-thread float32 GFLOP/s of one jitted n x n x n product."""
+    a = jnp.asarray(np.random.default_rng(0).normal(size=(n, n)).astype(np.float32))
+    f = jax.jit(lambda x: x @ x)
+    f(a).block_until_ready()
+    wall, _ = timed(lambda: f(a).block_until_ready(), 5)
+    return 2 * n**3 * 5 / wall / 1e9
+
+
+def measure(hidden: int, batch: int, steps: int, env_id: str) -> dict[str, float]:
+    tmp = tempfile.mkdtemp()
+    trainer = Trainer(TrainConfig(env_id=env_id, algo="sac", algo_config=SACConfig(hidden=(hidden, hidden)),
+                                  epochs=1, epoch_length=steps, warmup_steps=1000, batch_size=batch,
+                                  eval_episodes=0, checkpoint_every=10, results=tmp))
+    trainer._collect(1000, learn=False)
+    trainer._collect(200, learn=True)  # compile
+    batch_np = trainer.buffer.sample(trainer.rngs, batch)
+    obs = np.zeros((1, trainer.spec.obs_dim), np.float32)
+    seeds = trainer.seed_batch
+    flops = float(seeds.step_fn.lower(seeds.state[0], type(batch_np)(*(x[0] for x in batch_np)), obs[0])
+                  .compile().cost_analysis()["flops"])
+    # the loop
+    w, c = time.perf_counter(), time.process_time()
+    _, metrics = trainer._collect(steps, learn=True)
+    loop_wall, loop_cpu = time.perf_counter() - w, time.process_time() - c
+    read_wall, _ = timed(lambda: seeds.stack_metrics(metrics, trainer.metric_names))
+    # components
+    env = trainer.envs[0]
+    env.reset(seed=0)
+    rng = np.random.default_rng(0)
+    env_wall, _ = timed(lambda: env.step(rng.uniform(-1, 1, trainer.spec.act_dim)), 500)
+    sample_wall, _ = timed(lambda: trainer.buffer.sample(trainer.rngs, batch), 500)
+
+    def call() -> None:
+        seeds.learn(batch_np, obs)
+
+    call_wall, call_cpu = timed(call, 500)
+    return {"hidden": hidden, "batch": batch, "flops_per_step": flops,
+            "loop_steps_per_s": steps / loop_wall, "loop_cpu_per_wall": loop_cpu / loop_wall,
+            "env_step_us": env_wall / 500 * 1e6, "sample_us": sample_wall / 500 * 1e6,
+            "call_us": call_wall / 500 * 1e6, "call_cpu_us": call_cpu / 500 * 1e6,
+            "metric_read_us_per_step": read_wall / steps * 1e6,
+            "loop_us_per_step": loop_wall / steps * 1e6}
+
+
+def main() -> None:
+    p = argparse.ArgumentParser()
+    p.add_argument("--hidden", type=int, nargs="+", default=[256, 64])
+    p.add_argument("--batch", type=int, nargs="+", default=None, help="batch per width (default 256, 128 at 64)")
+    p.add_argument("--steps", type=int, default=2000)
+    p.add_argument("--env", default="HalfCheetah-Energy0-v0")
+    p.add_argument("--out", default=str(ROOT / "benchmarks" / "out" / "ceiling.json"))
+    args = p.parse_args()
+    ceiling = matmul_ceiling()
+    rows = []
+    for i, hidden in enumerate(args.hidden):
+        batch = args.batch[i] if args.batch else (128 if hidden <= 64 else 256)
+        row = measure(hidden, batch, args.steps, args.env)
+        row["ceiling_gflops"] = ceiling
+        row["share_of_ceiling"] = row["flops_per_step"] * row["loop_steps_per_s"] / (ceiling * 1e9)
+        row["call_share_of_ceiling"] = row["flops_per_step"] / (row["call_us"] * 1e-6) / (ceiling * 1e9)
+        rows.append(row)
+        print(json.dumps(row), flush=True)
+    out = {"rows": rows, "machine": platform.processor() or platform.machine(), "jax": jax.__version__,
+           "backend": jax.default_backend()}
+    Path(args.out).parent.mkdir(parents=True, exist_ok=True)
+    Path(args.out).write_text(json.dumps(out, indent=2))
+
+
+if __name__ == "__main__":
+    main()

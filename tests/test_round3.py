@@ -1,0 +1,80 @@
+"""Off the happy path, round 3 (docs/reliability.md): wrong types are one clear error, never a silent
+reinterpretation; the envs and synergy commands say what they mean once; plans refuse runs whose job files
+would collide."""
+
+from __future__ import annotations
+
+import pytest
+
+from motorsynergy.cli import main
+from motorsynergy.errors import MotorsynergyError
+from motorsynergy.experiments.plan import load_plan
+from motorsynergy.rl import SACConfig, TD3Config, TrainConfig
+from motorsynergy.tasks.catalog import filter_ids
+
+
+@pytest.mark.parametrize(("make", "message"), [
+    (lambda: TrainConfig(epochs=1.5), "epochs must be a whole number, got 1.5"),
+    (lambda: TrainConfig(epochs=True), "epochs must be a whole number, got True"),
+    (lambda: TrainConfig(epochs="two"), "epochs must be a whole number, got 'two'"),
+    (lambda: TrainConfig(epochs=float("inf")), "epochs must be a whole number"),
+    (lambda: SACConfig(hidden="64"), "hidden must be a list of whole numbers, got '64'"),
+    (lambda: SACConfig(actor_lr="fast"), "actor_lr must be a number, got 'fast'"),
+    (lambda: TD3Config(policy_delay=2.5), "policy_delay must be a whole number"),
+    (lambda: TrainConfig(eval_episodes=None), "eval_episodes must be a whole number"),
+])
+def test_a_wrong_type_is_one_clear_error(make, message):
+    with pytest.raises(MotorsynergyError, match=message):
+        make()
+
+
+def test_right_types_still_pass():
+    import numpy as np
+
+    assert TrainConfig(epochs=np.int64(3), seeds=[1, 2]).epochs == 3  # numpy integers and lists are fine
+    assert SACConfig(hidden=[64, 64], actor_lr=1, target_entropy=None).hidden == (64, 64)
+
+
+PLAN = """[plan]
+name = "typed"
+
+[scales.s]
+epochs = 2
+
+[[runs]]
+name = "A"
+env_id = "VA-Energy0-v0"
+"""
+
+
+@pytest.mark.parametrize(("change", "message"), [
+    (("epochs = 2", "epochs = 1.5"), "epochs must be a whole number"),
+    (("epochs = 2", 'epochs = 2\nalgo_config = { hidden = "64" }'), "hidden must be a list of whole numbers"),
+    (("epochs = 2", "epochs = 2\nbatch_size = true"), "batch_size must be a whole number"),
+    (('name = "A"\nenv_id = "VA-Energy0-v0"', 'name = "a b"\nenv_id = "VA-Energy0-v0"\n\n[[runs]]\nname = "a-b"\n'
+      'env_id = "VA4dof-Energy0-v0"'), "would share the job files jobs/a-b-seed-K.log"),
+])
+def test_a_plan_with_a_wrong_type_or_colliding_names_fails_when_loaded(tmp_path, change, message):
+    path = tmp_path / "plan.toml"
+    path.write_text(PLAN.replace(*change))
+    with pytest.raises(MotorsynergyError, match=message):
+        load_plan(path)
+
+
+def test_envs_globs_match_any_case_and_errors_name_the_command_once(capsys):
+    assert "AntSquaT-Energy0-v0" in filter_ids(["*Squat*"])
+    assert main(["envs", "zzzq"]) == 2
+    err = capsys.readouterr().err
+    assert err.count("motorsynergy envs") == 1 and "no environment id matches 'zzzq'" in err
+
+
+def test_envs_set_without_describe_is_refused(capsys):
+    assert main(["envs", "--set", "abc"]) == 2
+    assert "--describe" in capsys.readouterr().err
+
+
+def test_synergy_help_shows_percent_once(capsys):
+    with pytest.raises(SystemExit):
+        main(["synergy", "--help"])
+    out = capsys.readouterr().out
+    assert "90 %" in out and "%%" not in out
