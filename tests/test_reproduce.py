@@ -201,6 +201,9 @@ def test_job_cost_follows_its_formulas(tmp_path):
     assert cost.rollout_steps == rollout
     assert cost.seconds == pytest.approx(2000 / 100 + rollout / 1000)
     assert job_cost(job, None).seconds is None
+    # start-up, and evaluation (one episode per policy call) apart from collection (ten per call)
+    cost = job_cost(job, {"train": 100.0, "rollout": 1000.0, "eval": 500.0, "startup": 7.0})
+    assert cost.seconds == pytest.approx(7.0 + 2000 / 100 + 2 * 3 * 1000 / 500 + 2 * 10 * 1000 / 1000)
 
 
 def test_plan_costs_use_the_cache_without_measuring(tmp_path, monkeypatch):

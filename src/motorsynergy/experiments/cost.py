@@ -7,14 +7,18 @@ single-threaded process, after the JIT compile), and the result is cached in
 backend and versions, so ``plan`` is instant the second time. ``--no-measure`` uses the cache only,
 and says which runs have no measurement.
 
-Time of one job (one seed), with ``r_train`` the measured training env-steps/s and ``r_roll`` the
-rollout env-steps/s (deterministic policy, no update)::
+Time of one job (one seed), with ``t_start`` the measured start-up (building the envs and the learner,
+compiling the learning call), ``r_train`` the training env-steps/s, ``r_eval`` the evaluation env-steps/s
+(one episode per policy call) and ``r_collect`` the collection env-steps/s (``collect.n_episodes``
+episodes per policy call)::
 
-    t = epochs * epoch_length / r_train
-        + (epochs * eval_episodes + checkpoints * collect.n_episodes) * episode_steps / r_roll
+    t = t_start + epochs * epoch_length / r_train + epochs * eval_episodes * epoch_length / r_eval
+        + collected checkpoints * n_episodes * n_steps / r_collect
 
-``episode_steps`` is the rollout length (``collect.n_steps``, and ``epoch_length`` for evaluation):
-an upper bound for tasks that can terminate early. On a CPU the jobs run one per core
+All are measured as **CPU time** of one single-threaded process, not wall time: a job of ``reproduce``
+gets one core, so its wall time is its CPU time when the cores are busy with jobs, and a measurement
+taken while the machine was loaded does not then predict slow jobs on an idle one. ``n_steps`` is the
+rollout length: an upper bound for tasks that can terminate early. On a CPU the jobs run one per core
 (``--jobs N``): wall time ≈ the job-hours / N. On a GPU the seeds of one run train together in one
 vmapped process (``motorsynergy train --seeds ...``): wall time ≈ one seed's time per run, if the
 accelerator's vmapped speed has been measured (cached under the GPU's name), else unknown.
@@ -125,8 +129,33 @@ def _write_cache(cache: dict[str, Any]) -> None:
     atomic_write_text(path, json.dumps(cache, indent=1, sort_keys=True) + "\n")
 
 
+#: Version of the measured quantities; a cached entry of another version is measured again.
+SPEED_MODEL = 2
+
+
+def _rollout_rate(trainer: Any, n_envs: int, steps: int) -> float:
+    """CPU env-steps/s of ``n_envs`` envs stepped together by one deterministic policy call per step."""
+    import numpy as np
+
+    from motorsynergy.rl.common.envs import make_env, to_env_action
+
+    config = trainer.config
+    envs = [make_env(config.env_id, config.env_kwargs) for _ in range(n_envs)]
+    obs = np.stack([np.asarray(e.reset(seed=i)[0], np.float32) for i, e in enumerate(envs)])
+    trainer.seed_batch.eval_actions(obs[None])  # compile
+    started = time.process_time()
+    for _ in range(steps):
+        actions = trainer.seed_batch.eval_actions(obs[None])[0]
+        for i, env in enumerate(envs):
+            o, _, term, trunc, _ = env.step(to_env_action(actions[i], trainer.spec))
+            obs[i] = env.reset(seed=i)[0] if term or trunc else o
+    for env in envs:
+        env.close()
+    return steps * n_envs / max(time.process_time() - started, 1e-9)
+
+
 def measure_speed(job: Job, steps: int = 300) -> dict[str, float]:
-    """Training and rollout env-steps/s of ``job``'s learner shape, measured here (about 10-30 s)."""
+    """Start-up, training, evaluation and collection speeds of ``job``'s shape, in CPU time (about 20-40 s)."""
     import dataclasses
     import tempfile
 
@@ -136,16 +165,18 @@ def measure_speed(job: Job, steps: int = 300) -> dict[str, float]:
         train = dataclasses.replace(job.config.train, seeds=(job.seed,), epochs=1, eval_episodes=0,
                                     results=tmp, experiment="speed", warmup_steps=300, resume=False,
                                     save_buffer=False)
+        started = time.process_time()
         trainer = Trainer(train)
         trainer._collect(300, learn=False)  # the warm-up (uniform random actions)
         trainer._collect(50, learn=True)  # the compile
-        started = time.perf_counter()
+        startup = time.process_time() - started
+        started = time.process_time()
         trainer._collect(steps, learn=True)
-        train_rate = steps / (time.perf_counter() - started)
-        started = time.perf_counter()
-        trainer._collect(steps, learn=False)  # env steps alone: rollouts batch the policy over their episodes
-        rollout_rate = steps / (time.perf_counter() - started)
-    return {"train": float(train_rate), "rollout": float(rollout_rate), "measured": time.time()}
+        train_rate = steps / max(time.process_time() - started, 1e-9)
+        eval_rate = _rollout_rate(trainer, 1, steps // 3)
+        collect_rate = _rollout_rate(trainer, int(job.config.collect.n_episodes), steps // 3)
+    return {"train": float(train_rate), "eval": float(eval_rate), "rollout": float(collect_rate),
+            "startup": float(startup), "model": SPEED_MODEL, "measured": time.time()}
 
 
 def job_cost(job: Job, speed: dict[str, float] | None) -> JobCost:
@@ -160,7 +191,10 @@ def job_cost(job: Job, speed: dict[str, float] | None) -> JobCost:
     rollout_steps = epochs * int(train.eval_episodes) * length + collected * collect.n_episodes * collect.n_steps
     seconds = None
     if speed:
-        seconds = env_steps / speed["train"] + rollout_steps / speed["rollout"]
+        eval_steps = epochs * int(train.eval_episodes) * length
+        seconds = (speed.get("startup", 0.0) + env_steps / speed["train"]
+                   + eval_steps / speed.get("eval", speed["rollout"])
+                   + (rollout_steps - eval_steps) / speed["rollout"])
     obs, act = _dims(job)
     hidden = list(getattr(train.algo_config, "hidden", (256, 256)))
     params = _mlp_params([obs, *hidden, 2 * act]) + 2 * _mlp_params([obs + act, *hidden, 1])
@@ -185,12 +219,13 @@ def plan_costs(plan: Plan, scale: str, results: str | Path = "results", *, measu
         key = speed_key(job)
         if key in speeds:
             continue
-        if key not in cache and measure:
+        stale = key in cache and cache[key].get("model") != SPEED_MODEL
+        if (key not in cache or stale) and measure:
             if on_measure is not None:
                 on_measure(job)
             cache[key] = measure_speed(job)
             changed = True
-        speeds[key] = cache.get(key)
+        speeds[key] = cache.get(key)  # with --no-measure an older measurement (no start-up) still counts
     if changed:
         _write_cache(cache)
     return [job_cost(job, speeds[speed_key(job)]) for job in jobs]
