@@ -178,7 +178,7 @@ sys.exit(0)
 
 @pytest.mark.parametrize("terminal_ctrl_c", [False, True])
 def test_stopping_sends_each_worker_one_interrupt(tmp_path, terminal_ctrl_c):
-    from motorsynergy.experiments.reproduce import _stop_workers
+    from motorsynergy.experiments.reproduce import stop_workers as _stop_workers
 
     log = tmp_path / "job.log"
     log.write_text("\n=== earlier attempt\nfinishing this epoch, then writing a resumable checkpoint\n\n=== now\n")

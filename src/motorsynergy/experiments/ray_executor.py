@@ -1,8 +1,8 @@
 """``motorsynergy reproduce ... --executor ray [--address ADDR]``: a plan's jobs as Ray tasks.
 
 Each job is one Ray task (``num_cpus=1``) that starts the SAME worker process as the local executor
-(:func:`~motorsynergy.experiments.reproduce.worker_argv`, :func:`~motorsynergy.experiments.reproduce.worker_env`,
-the log and status files of :func:`~motorsynergy.experiments.reproduce.job_files`), so a job behaves
+(:func:`~motorsynergy.experiments.jobs.worker_argv`, :func:`~motorsynergy.experiments.jobs.worker_env`,
+the log and status files of :func:`~motorsynergy.experiments.jobs.job_files`), so a job behaves
 the same on a cluster as on this machine, stays single-threaded, and writes the same run folders
 under the same ``results`` folder. On a cluster of several machines that folder must be one every
 node sees at the same path (NFS or similar; docs/reproducing.md, "Running on a Ray cluster").
@@ -38,17 +38,17 @@ from pathlib import Path
 from typing import Any
 
 from motorsynergy.errors import MotorsynergyError
-from motorsynergy.experiments.plan import SHIPPED_PLANS, Job, Plan
-from motorsynergy.experiments.reproduce import (
+from motorsynergy.experiments.jobs import (
     JobResult,
-    Overview,
-    _last_error,
     job_files,
+    last_error,
     read_status,
     skip_finished,
     worker_argv,
     worker_env,
 )
+from motorsynergy.experiments.overview import Overview
+from motorsynergy.experiments.plan import SHIPPED_PLANS, Job, Plan
 from motorsynergy.fileio import atomic_write_text
 
 __all__ = ["RETRIES", "import_ray", "run_ray", "run_task", "task_spec"]
@@ -203,7 +203,7 @@ def _result(ray: Any, ref: Any, job: Job, started: float, log: Path, retries: in
     if code < 0:  # e.g. the kernel's out-of-memory killer: the last log line would not say why
         error = f"the worker was killed by signal {_signal_name(-code)}"
     else:
-        error = out.get("error") or _last_error(log) or f"exit status {code}"
+        error = out.get("error") or last_error(log) or f"exit status {code}"
     return JobResult(job, code, seconds, log, error)
 
 

@@ -2,7 +2,7 @@
 
 ``motorsynergy reproduce`` starts one such process per job (locally, or inside a Ray task), each
 single-threaded (one per core is fastest for these networks, docs/training.md). The worker runs the
-job's train → collect → analyze (:func:`motorsynergy.experiments.reproduce.run_job`), prints its
+job's train → collect → analyze (:func:`motorsynergy.experiments.jobs.run_job`), prints its
 progress lines to its log, and keeps a small JSON status file current for the live overview.
 Exit status: 0 done, 1 failed (the message is the last line of the log), 130 interrupted.
 """
@@ -71,9 +71,9 @@ def main(argv: list[str] | None = None) -> int:
     prefer_single_threaded_xla()  # before JAX starts
     use_compilation_cache()  # the plan's other jobs compiled the same programs
     from motorsynergy.errors import MotorsynergyError
+    from motorsynergy.experiments.jobs import find_job, run_job
     from motorsynergy.experiments.plan import load_plan
     from motorsynergy.experiments.progress import Progress
-    from motorsynergy.experiments.reproduce import find_job, run_job
 
     status = StatusWriter(args.status, f"{args.run} seed {args.seed}") if args.status else None
     try:
@@ -99,7 +99,7 @@ def main(argv: list[str] | None = None) -> int:
         print(f"error: {type(exc).__name__}: {exc}", flush=True)
         return 1
     if status:
-        from motorsynergy.experiments.reproduce import job_fingerprint
+        from motorsynergy.experiments.jobs import job_fingerprint
 
         status.write(state="done", fingerprint=job_fingerprint(job))
     return 0

@@ -1,0 +1,1 @@
+"""Executors: the same jobs run by local processes (:mod:`.local`) or Ray tasks (``ray_executor``)."""

@@ -1,0 +1,97 @@
+"""The local executor: a plan's jobs as subprocesses on this machine, N at a time."""
+
+from __future__ import annotations
+
+import subprocess
+import time
+from collections.abc import Sequence
+from pathlib import Path
+from typing import Any
+
+from motorsynergy.experiments.jobs import (
+    JobResult,
+    job_files,
+    last_error,
+    read_status,
+    skip_finished,
+    worker_argv,
+    worker_env,
+)
+from motorsynergy.experiments.overview import Overview
+from motorsynergy.experiments.plan import Job, Plan
+
+__all__ = ["run_local", "stop_workers"]
+
+
+#: What a worker's trainer prints when a signal reached it (rl.common.loop).
+_SIGNAL_SEEN = "finishing this epoch, then writing a resumable checkpoint"
+
+
+def stop_workers(workers: Sequence[tuple[subprocess.Popen[bytes], Path]], *, grace: float = 3.0,
+                  timeout: float = 120.0) -> None:
+    """Stop running workers so that each writes a resumable checkpoint first.
+
+    A Ctrl-C on the terminal reaches every worker already (one process group); a second SIGINT
+    would abort a worker without its checkpoint. So wait ``grace`` seconds, send SIGINT only to the
+    workers whose log does not show the signal, then wait for all (killing any after ``timeout``).
+    """
+    import signal
+
+    time.sleep(grace)
+    for process, log in workers:
+        if process.poll() is None:
+            try:
+                text = log.read_text(encoding="utf-8", errors="replace")
+                seen = _SIGNAL_SEEN in text.rsplit("\n=== ", 1)[-1]  # this attempt's part of the log
+            except OSError:
+                seen = False
+            if not seen:
+                process.send_signal(signal.SIGINT)
+    for process, _ in workers:
+        try:
+            process.wait(timeout=timeout)
+        except subprocess.TimeoutExpired:
+            process.kill()
+
+
+def run_local(plan: Plan, jobs: Sequence[Job], results: str | Path, experiment: Path, n_jobs: int,
+              overview: Overview, *, poll: float = 1.0) -> list[JobResult]:
+    """Run ``jobs`` as subprocesses, ``n_jobs`` at a time, until all have ended (or Ctrl-C)."""
+    queue = list(jobs)
+    running: dict[str, tuple[Job, subprocess.Popen[bytes], float, Path, Path, Any]] = {}
+    out: list[JobResult] = []
+    env = worker_env()
+    try:
+        while queue or running:
+            while queue and len(running) < n_jobs:
+                job = queue.pop(0)
+                log, status = job_files(experiment, job)
+                if skip_finished(job, status, log, overview, out):
+                    continue
+                log.parent.mkdir(parents=True, exist_ok=True)
+                status.unlink(missing_ok=True)
+                handle = open(log, "ab")
+                handle.write(f"\n=== {time.strftime('%Y-%m-%d %H:%M:%S')} {job.label}\n".encode())
+                handle.flush()
+                process = subprocess.Popen(worker_argv(plan, job, results, status), stdout=handle,
+                                           stderr=subprocess.STDOUT, env=env)
+                running[job.label] = (job, process, time.time(), log, status, handle)
+                overview.job_started(job)
+            time.sleep(poll)
+            overview.update({label: read_status(entry[4]) for label, entry in running.items()})
+            for label in list(running):
+                job, process, started, log, status, handle = running[label]
+                if process.poll() is None:
+                    continue
+                handle.close()
+                del running[label]
+                result = JobResult(job, process.returncode, time.time() - started, log,
+                                   "" if process.returncode == 0 else last_error(log))
+                out.append(result)
+                overview.job_finished(result)
+    except KeyboardInterrupt:
+        stop_workers([(entry[1], entry[3]) for entry in running.values()])
+        for entry in running.values():
+            entry[5].close()
+        raise
+    return out

@@ -1,0 +1,181 @@
+"""The jobs of a plan: one (run, seed) each, its process, its files, its identity, and how it ended.
+
+Shared by every executor (:mod:`motorsynergy.experiments.executors.local`,
+:mod:`motorsynergy.experiments.ray_executor`) and by :mod:`motorsynergy.experiments.reproduce`, which
+imports them, never the other way round. A job is run by ``python -m motorsynergy.experiments.worker``
+(:func:`worker_argv`, :func:`worker_env`), writes its log and status file (:func:`job_files`), and a job
+that ended well with the same config is not started again (:func:`finished_earlier`).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import json
+import os
+import shlex
+import sys
+from collections.abc import Sequence
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+from motorsynergy.errors import MotorsynergyError
+from motorsynergy.experiments.plan import Job, Plan, run_slug
+from motorsynergy.experiments.progress import Progress
+
+__all__ = ["JOB_STAGES", "SINGLE_THREAD_ENV", "JobResult", "find_job", "finished_earlier", "job_files",
+           "job_fingerprint", "jobs_dir", "last_error", "read_status", "retry_command", "run_job", "select_jobs",
+           "skip_finished", "worker_argv", "worker_env"]
+
+#: The stages of one job; summarize and report run once for the whole plan, after every job.
+JOB_STAGES = ("train", "collect", "analyze")
+#: Environment of a job process: single-threaded XLA and BLAS (one process per core is fastest).
+SINGLE_THREAD_ENV = {"OMP_NUM_THREADS": "1", "OPENBLAS_NUM_THREADS": "1", "MKL_NUM_THREADS": "1"}
+
+
+def run_job(job: Job, progress: Progress | None = None) -> Any:
+    """Train, collect and analyse one (run, seed); the caller holds the experiment's lock."""
+    from motorsynergy.experiments.pipeline import run_pipeline
+
+    config = dataclasses.replace(job.config, stages=JOB_STAGES)
+    return run_pipeline(config, progress=progress, lock=False)
+
+
+def job_fingerprint(job: Job) -> str:
+    """A hash of everything a job's result depends on: its whole pipeline config (and the package version)."""
+    import hashlib
+
+    from motorsynergy import __version__
+    from motorsynergy.rl.common.config import config_to_dict
+
+    text = json.dumps([__version__, config_to_dict(job.config)], sort_keys=True, default=str)
+    return hashlib.sha256(text.encode()).hexdigest()[:16]
+
+
+def finished_earlier(job: Job, status: Path) -> bool:
+    """Whether ``job`` ended well in an earlier call with the same config and its outputs are still there.
+
+    Saves starting a process (and JAX) per finished job when a plan is resumed; anything less
+    certain (another config, a missing table, a run not complete) runs the job, whose pipeline then
+    skips or redoes each stage by its own rules.
+    """
+    from motorsynergy.rundata import read_run_json
+
+    record = read_status(status)
+    if record.get("state") != "done" or record.get("fingerprint") != job_fingerprint(job):
+        return False
+    run = job.run_dir
+    if not all((run / name).is_file() for name in ("synergy.csv", "checkpoints.csv", "run.json")):
+        return False  # checkpoints.csv: written by this version's analysis (an older one is analysed again)
+    try:
+        return read_run_json(run).get("status") == "complete"
+    except MotorsynergyError:
+        return False
+
+
+def skip_finished(job: Job, status: Path, log: Path, overview: Any, out: list[JobResult]) -> bool:
+    """Report ``job`` as done without starting it when it :func:`finished_earlier` (for every executor)."""
+    if not finished_earlier(job, status):
+        return False
+    overview.job_started(job, quiet=True)
+    result = JobResult(job, 0, 0.0, log, skipped=True)
+    out.append(result)
+    overview.job_finished(result)
+    return True
+
+
+def find_job(jobs: Sequence[Job], run: str, seed: int) -> Job:
+    for job in jobs:
+        if job.run == run and job.seed == int(seed):
+            return job
+    raise MotorsynergyError(f"the plan has no job {run!r} seed {seed}", where="--only",
+                            fix="motorsynergy plan PLAN --scale S lists the runs and seeds")
+
+
+def select_jobs(jobs: Sequence[Job], only: Sequence[str] = ()) -> list[Job]:
+    """The jobs named by ``only`` (``RUN`` or ``RUN:SEED``; all when empty)."""
+    if not only:
+        return list(jobs)
+    chosen: list[Job] = []
+    names = sorted({j.run for j in jobs})
+    for item in only:
+        run, _, seed = item.rpartition(":") if ":" in item else (item, "", "")
+        matches = [j for j in jobs if j.run == run and (not seed or str(j.seed) == seed)]
+        if not matches:
+            raise MotorsynergyError(f"no job matches {item!r}", where="--only",
+                                    fix=f"use RUN or RUN:SEED with RUN one of {names}")
+        chosen += [j for j in matches if j not in chosen]
+    return chosen
+
+
+@dataclass
+class JobResult:
+    """How one job ended."""
+
+    job: Job
+    returncode: int
+    seconds: float
+    log: Path
+    error: str = ""
+    skipped: bool = False
+    """Finished in an earlier call with the same config (no process started)."""
+
+    @property
+    def ok(self) -> bool:
+        return self.returncode == 0
+
+
+def jobs_dir(experiment: Path) -> Path:
+    """Where the jobs' logs and status files go: ``<experiment>/jobs``."""
+    return experiment / "jobs"
+
+
+def job_files(experiment: Path, job: Job) -> tuple[Path, Path]:
+    """The log and the status file of ``job``."""
+    stem = f"{run_slug(job.run)}-seed-{job.seed}"
+    return jobs_dir(experiment) / f"{stem}.log", jobs_dir(experiment) / f"{stem}.json"
+
+
+def worker_argv(plan: Plan, job: Job, results: str | Path, status: Path) -> list[str]:
+    """The command line of the process that runs ``job``."""
+    return [sys.executable, "-m", "motorsynergy.experiments.worker", "--plan", str(plan.path), "--scale",
+            job.scale, "--run", job.run, "--seed", str(job.seed), "--results", str(results),
+            "--status", str(status)]
+
+
+def retry_command(source: str, job: Job, results: str | Path, executor: str = "local",
+                  address: str | None = None) -> str:
+    """The command that runs ``job`` again (alone, on the same executor), for the failure list."""
+    argv = ["motorsynergy", "reproduce", source, "--scale", job.scale, "--results", str(results),
+            "--only", f"{job.run}:{job.seed}"]
+    if executor != "local":
+        argv += ["--executor", executor] + (["--address", address] if address else [])
+    return shlex.join(argv)
+
+
+def worker_env() -> dict[str, str]:
+    from motorsynergy.rollouts.dispatch import XLA_SINGLE_THREAD
+
+    env = dict(os.environ)
+    env.setdefault("XLA_FLAGS", XLA_SINGLE_THREAD)
+    for key, value in SINGLE_THREAD_ENV.items():
+        env.setdefault(key, value)
+    return env
+
+
+def read_status(path: Path) -> dict[str, Any]:
+    try:
+        return json.loads(path.read_text(encoding="utf-8"))
+    except (OSError, ValueError):
+        return {}
+
+
+def last_error(log: Path) -> str:
+    try:
+        lines = [line for line in log.read_text(encoding="utf-8", errors="replace").splitlines() if line.strip()]
+    except OSError:
+        return ""
+    for line in reversed(lines):
+        if line.startswith("error:"):
+            return line.removeprefix("error:").strip()
+    return lines[-1].strip() if lines else ""

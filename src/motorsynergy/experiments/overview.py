@@ -1,0 +1,135 @@
+"""The live overview of a plan's jobs: a line per running job and an overall time left."""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Sequence
+from typing import Any, TextIO
+
+from motorsynergy.experiments.jobs import JobResult
+from motorsynergy.experiments.plan import Job
+from motorsynergy.experiments.progress import format_seconds
+
+__all__ = ["Overview"]
+
+
+class Overview:
+    """One live view of every job: a line per running job (stage, bar, time left) and an overall ETA.
+
+    On a terminal the block is redrawn in place (ANSI); in a log file it prints a line when a job
+    starts or ends and a summary line every ``every`` seconds, so a long plan prints a few hundred
+    lines, not thousands.
+    """
+
+    def __init__(self, title: str, jobs: Sequence[Job], n_workers: int, stream: TextIO | None = None,
+                 *, every: float = 60.0, tty: bool | None = None) -> None:
+        self.title = title
+        self.jobs = list(jobs)
+        self.n_workers = max(1, n_workers)
+        self.stream = stream
+        self.tty = bool(getattr(stream, "isatty", lambda: False)()) if tty is None else tty
+        self.every = every
+        self.status: dict[str, dict[str, Any]] = {}
+        self.started: dict[str, float] = {}
+        self.finished: dict[str, JobResult] = {}
+        self.drawn = 0
+        self.last_line = 0.0
+
+    # events from the executor
+    def job_started(self, job: Job, quiet: bool = False) -> None:
+        self.started[job.label] = time.time()
+        if not quiet:
+            self._line(f"start  {job.label}")
+
+    def job_finished(self, result: JobResult) -> None:
+        self.finished[result.job.label] = result
+        if result.skipped:
+            self._line(f"done   {result.job.label} (finished earlier)")
+            return
+        word = "done  " if result.ok else "FAILED"
+        tail = f"  {result.error}" if result.error else ""
+        self._line(f"{word} {result.job.label} in {format_seconds(result.seconds)}{tail}")
+
+    def update(self, statuses: dict[str, dict[str, Any]]) -> None:
+        self.status.update(statuses)
+        if self.tty:
+            self._redraw()
+        elif time.time() - self.last_line >= self.every:
+            self._line(self.header())
+
+    # text
+    def seconds_per_step(self) -> float | None:
+        done = [r for r in self.finished.values() if r.ok and not r.skipped and r.seconds > 30]
+        if done:
+            return sum(r.seconds for r in done) / sum(r.job.env_steps for r in done)
+        rates = []
+        for label, start in self.started.items():
+            status = self.status.get(label, {})
+            job = next((j for j in self.jobs if j.label == label), None)
+            if job and status.get("stage") == "train" and status.get("eta") is not None:
+                rates.append((time.time() - start + float(status["eta"])) / job.env_steps)
+        return sum(rates) / len(rates) if rates else None
+
+    def eta(self) -> float | None:
+        rate = self.seconds_per_step()
+        if rate is None:
+            return None
+        running = [j for j in self.jobs if j.label in self.started and j.label not in self.finished]
+        queued = [j for j in self.jobs if j.label not in self.started]
+        left = sum(float(self.status.get(j.label, {}).get("eta") or 0.0) for j in running)
+        left += sum(j.env_steps * rate for j in queued)
+        return left / self.n_workers
+
+    def header(self) -> str:
+        done = sum(r.ok for r in self.finished.values())
+        failed = len(self.finished) - done
+        running = len(self.started) - len(self.finished)
+        queued = len(self.jobs) - len(self.started)
+        eta = self.eta()
+        left = f" — about {format_seconds(eta)} left" if eta is not None else ""
+        return (f"[reproduce] {self.title}: {done}/{len(self.jobs)} done, {running} running, {queued} queued, "
+                f"{failed} failed{left}")
+
+    def job_line(self, job: Job) -> str:
+        status = self.status.get(job.label, {})
+        stage = status.get("stage", "start")
+        done, total = int(status.get("done") or 0), int(status.get("total") or 0)
+        bar = ""
+        if total:
+            filled = round(20 * done / total)
+            bar = f" [{'#' * filled}{'.' * (20 - filled)}] {done}/{total}"
+        eta = status.get("eta")
+        left = f"  ~{format_seconds(float(eta))} left" if eta is not None else ""
+        values = "".join(f"  {k} {float(v):.4g}" for k, v in (status.get("values") or {}).items())
+        return f"  {job.label:<32} {stage:<8}{bar}{left}{values}"
+
+    def _line(self, text: str) -> None:
+        self.last_line = time.time()
+        if self.stream is None:
+            return
+        if self.tty:
+            self._clear()
+        print(text, file=self.stream, flush=True)
+        if self.tty:
+            self._redraw()
+
+    def _clear(self) -> None:
+        if self.drawn and self.stream is not None:
+            self.stream.write(f"\x1b[{self.drawn}F\x1b[J")
+            self.drawn = 0
+
+    def _redraw(self) -> None:
+        if self.stream is None:
+            return
+        self._clear()
+        running = [j for j in self.jobs if j.label in self.started and j.label not in self.finished]
+        lines = [self.header()] + [self.job_line(j) for j in running]
+        self.stream.write("\n".join(lines) + "\n")
+        self.stream.flush()
+        self.drawn = len(lines)
+
+    def close(self) -> None:
+        if self.tty:
+            self._clear()
+        if self.stream is not None:
+            print(self.header(), file=self.stream, flush=True)
