@@ -229,6 +229,14 @@ def test_overview_counts_and_estimates(tmp_path):
     # left: 300 s of the running job + 2 queued jobs x 40 000 steps x 0.01 s/step, over 2 workers
     assert view.eta() == pytest.approx((300 + 2 * 400) / 2)
     assert "1/4 done, 1 running, 2 queued, 0 failed" in view.header()
+    # between stages a running job has no estimate of its own: the plan's rate, and never "0 s left"
+    view.started[jobs[1].label] -= 10_000  # it has run longer than the average job
+    view.update({jobs[1].label: {"stage": "collect", "done": 1, "total": 10, "eta": None}})
+    assert view.eta() == pytest.approx(2 * 400 / 2)
+    for job in jobs[2:]:
+        view.job_started(job)
+        view.started[job.label] -= 10_000
+    assert view.eta() == 1.0 and "about 0 s left" not in view.header()
     assert stream.getvalue().count("\n") <= 4  # a line per event, not per epoch
 
 

@@ -76,9 +76,14 @@ class Overview:
             return None
         running = [j for j in self.jobs if j.label in self.started and j.label not in self.finished]
         queued = [j for j in self.jobs if j.label not in self.started]
-        left = sum(float(self.status.get(j.label, {}).get("eta") or 0.0) for j in running)
+        now = time.time()
+        left = 0.0
+        for job in running:  # the job's own estimate; between stages (no estimate) the plan's average rate
+            own = float(self.status.get(job.label, {}).get("eta") or 0.0)
+            left += own if own > 0 else max(job.env_steps * rate - (now - self.started[job.label]), 0.0)
         left += sum(j.env_steps * rate for j in queued)
-        return left / self.n_workers
+        left /= self.n_workers
+        return max(left, 1.0) if running else left  # never "0 s left" while a job runs
 
     def header(self) -> str:
         done = sum(r.ok for r in self.finished.values())
