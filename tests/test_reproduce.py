@@ -5,6 +5,7 @@ share a run folder (the claims' statistics: test_claims.py)."""
 from __future__ import annotations
 
 import hashlib
+import io
 import json
 import os
 import signal
@@ -229,15 +230,22 @@ def test_overview_counts_and_estimates(tmp_path):
     # left: 300 s of the running job + 2 queued jobs x 40 000 steps x 0.01 s/step, over 2 workers
     assert view.eta() == pytest.approx((300 + 2 * 400) / 2)
     assert "1/4 done, 1 running, 2 queued, 0 failed" in view.header()
-    # between stages a running job has no estimate of its own: the plan's rate, and never "0 s left"
-    view.started[jobs[1].label] -= 10_000  # it has run longer than the average job
+    assert stream.getvalue().count("\n") <= 4  # a line per event, not per epoch
+
+
+def test_overview_never_says_nothing_is_left_while_jobs_run(tmp_path):
+    jobs = load_plan("paper3").jobs("quick", tmp_path)[:4]
+    view = Overview("paper3", jobs, 2, io.StringIO(), every=0.0, tty=False)
+    view.job_started(jobs[0])
+    view.finished[jobs[0].label] = JobResult(jobs[0], 0, 400.0, tmp_path / "x.log")  # 0.01 s per step
+    view.job_started(jobs[1])
+    view.started[jobs[1].label] -= 10_000  # it has run longer than the average job, now between stages
     view.update({jobs[1].label: {"stage": "collect", "done": 1, "total": 10, "eta": None}})
-    assert view.eta() == pytest.approx(2 * 400 / 2)
+    assert view.eta() == pytest.approx(2 * 400 / 2)  # the two queued jobs, over two workers
     for job in jobs[2:]:
         view.job_started(job)
         view.started[job.label] -= 10_000
     assert view.eta() == 1.0 and "about 0 s left" not in view.header()
-    assert stream.getvalue().count("\n") <= 4  # a line per event, not per epoch
 
 
 # ------------------------------------------------------------------------------------------ end to end
