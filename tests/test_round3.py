@@ -78,3 +78,36 @@ def test_synergy_help_shows_percent_once(capsys):
         main(["synergy", "--help"])
     out = capsys.readouterr().out
     assert "90 %" in out and "%%" not in out
+
+
+# ------------------------------------------------------------------------------------------ EMG synergy files
+def _nmf_file(tmp_path, name, k, seed=0):
+    import numpy as np
+
+    rng = np.random.default_rng(seed)
+    w = rng.uniform(size=(4, 6))  # 4 planted synergies over 6 channels
+    c = rng.uniform(size=(3, 200, 4))
+    path = tmp_path / f"{name}.npy"
+    np.save(path, c @ w + 0.01 * rng.uniform(size=(3, 200, 6)))
+    out = tmp_path / f"{name}.npz"
+    assert main(["synergy", str(path), "--type", "spatial", "--method", "nmf", "--save-synergies", str(out),
+                 "--k", str(k), "-o", str(tmp_path / f"{name}.csv")]) == 0
+    return out
+
+
+def test_similarity_of_nmf_files_uses_their_own_method_and_k(tmp_path, capsys):
+    a, b = _nmf_file(tmp_path, "a", 4), _nmf_file(tmp_path, "b", 4)
+    capsys.readouterr()
+    assert main(["similarity", str(a), str(b), "-o", str(tmp_path / "s.csv")]) == 0
+    out = capsys.readouterr().out
+    assert "spatial nmf synergies, k = 4" in out
+    assert float(out.split(f"{b}: ")[1].split()[0]) > 0.99  # the same data: the same 4 synergies
+
+
+def test_similarity_never_drops_a_synergy_silently(tmp_path, capsys):
+    a, b = _nmf_file(tmp_path, "a", 4), _nmf_file(tmp_path, "b", 3)
+    capsys.readouterr()
+    assert main(["similarity", str(a), str(b), "-o", str(tmp_path / "s.csv")]) == 2
+    assert "k = 4" in capsys.readouterr().err
+    assert main(["similarity", str(a), str(b), "--k", "3", "-o", str(tmp_path / "s.csv")]) == 0
+    assert "holds 4 synergies; only its first 3 are compared" in capsys.readouterr().out

@@ -72,8 +72,13 @@ def _run(args: argparse.Namespace) -> int:
 
     groups = _groups(args)
     rows, k = compare_synergy_sets(groups, args.k, n_shuffles=args.shuffles, out=args.out)
-    print(f"spatial {args.method} synergies, k = {k}; similarity = mean matched |cos| "
+    methods = sorted({g[-1].method if g[-1].saved_k is not None else args.method for g in groups})
+    print(f"spatial {' and '.join(methods)} synergies, k = {k}; similarity = mean matched |cos| "
           f"(shuffled baseline mean / 95th percentile)")
+    for group in groups:
+        saved = group[-1].saved_k
+        if saved is not None and saved > k:
+            print(f"note: {group[-1].label} holds {saved} synergies; only its first {k} are compared (--k {k})")
     for group in groups:
         mine = [r for r in rows if r["comparison"] == "to-final" and r["a"] == group[-1].label]
         if not mine:

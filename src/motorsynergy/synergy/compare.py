@@ -64,6 +64,9 @@ class SynergySet:
     epoch: int | None
     synergies: np.ndarray
     vaf: np.ndarray
+    method: str = "pca"
+    saved_k: int | None = None
+    """For a synergy file: the number of synergies it holds (its own k); None for a run's checkpoint."""
 
     @property
     def n_joints(self) -> int:
@@ -149,7 +152,9 @@ def file_synergy_set(path: str | os.PathLike[str]) -> SynergySet:
             where=str(path),
             fix="save spatial synergies (synergy --type spatial --save-synergies FILE.npz)",
         )
-    return SynergySet(label=str(path), epoch=None, synergies=_signed(saved["W"], saved["split"]), vaf=saved["vaf"])
+    synergies = _signed(saved["W"], saved["split"])
+    return SynergySet(label=str(path), epoch=None, synergies=synergies, vaf=saved["vaf"], method=saved["method"],
+                      saved_k=int(synergies.shape[0]))
 
 
 def settled_epoch(epochs: Sequence[int], similarities: Sequence[float], threshold: float) -> int | None:
@@ -194,14 +199,26 @@ def compare_synergy_sets(
 ) -> tuple[list[dict[str, Any]], int]:
     """Rows of :data:`SIMILARITY_COLUMNS` for every group (a run's checkpoints, or one file) and pair of groups.
 
-    ``k=None``: the smallest k with VAF >= ``vaf_threshold`` of the first group's final set. Pairs of
-    groups with different joint counts are skipped. Returns (rows, k); writes them to ``out`` if given.
+    ``k=None``: synergy files alone are compared at the k they were saved with (files saved with
+    different k are refused: comparing them would drop synergies); otherwise the smallest k with VAF >=
+    ``vaf_threshold`` of the first run's final set. Pairs of groups with different joint counts are
+    skipped. Returns (rows, k); writes them to ``out`` if given.
     """
     if not groups or not all(groups):
         raise MotorsynergyError("nothing to compare", where="similarity", fix="pass runs or synergy files")
     if k is None:
-        first = groups[0][-1]
-        k = smallest_k(first.vaf, vaf_threshold) or first.synergies.shape[0]
+        saved = {g[-1].label: g[-1].saved_k for g in groups}
+        if all(v is not None for v in saved.values()):
+            if len(set(saved.values())) > 1:
+                raise MotorsynergyError(
+                    "the files hold different numbers of synergies: "
+                    + ", ".join(f"{label}: k = {v}" for label, v in saved.items()),
+                    where="similarity", fix="choose the k to compare with --k (the files' extra synergies are "
+                    "then left out, and the output says so)")
+            k = int(next(iter(saved.values())))
+        else:
+            first = next(g[-1] for g in groups if g[-1].saved_k is None)
+            k = smallest_k(first.vaf, vaf_threshold) or first.synergies.shape[0]
     for group in groups:
         have = group[-1].synergies.shape[0]
         if have < k:
