@@ -111,3 +111,16 @@ def test_similarity_never_drops_a_synergy_silently(tmp_path, capsys):
     assert "k = 4" in capsys.readouterr().err
     assert main(["similarity", str(a), str(b), "--k", "3", "-o", str(tmp_path / "s.csv")]) == 0
     assert "holds 4 synergies; only its first 3 are compared" in capsys.readouterr().out
+
+
+def test_nmf_tables_hold_what_applies_and_never_overwrite_the_pca_one(tmp_path):
+    import numpy as np
+
+    data = np.random.default_rng(1).uniform(size=(2, 100, 5))
+    path = tmp_path / "emg.npy"
+    np.save(path, data)
+    assert main(["synergy", str(path), "--type", "spatial", "--method", "nmf", "--max-iter", "50"]) == 0
+    assert main(["synergy", str(path), "--type", "spatial"]) == 0
+    nmf = (tmp_path / "emg.spatial.nmf.synergy.csv").read_text().splitlines()
+    pca = (tmp_path / "emg.spatial.pca.synergy.csv").read_text().splitlines()
+    assert nmf[0] == "k,vaf,min_channel_vaf" and pca[0] == "k,r2,vaf,r2_reference,min_channel_vaf"

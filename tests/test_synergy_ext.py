@@ -123,7 +123,7 @@ def test_cli_saves_synergies_and_defaults_to_vaf(tmp_path, capsys):
     np.testing.assert_allclose(saved["W"], dec.synergies[:2])
     np.testing.assert_allclose(saved["reconstruction"], dec.reconstruct(2))
     np.testing.assert_allclose(saved["data"] + saved["mean"][:, None, :], x)  # mean per episode and joint
-    rows = (tmp_path / "rec.spatiotemporal.synergy.csv").read_text().splitlines()
+    rows = (tmp_path / "rec.spatiotemporal.pca.synergy.csv").read_text().splitlines()
     assert rows[0] == "k,r2,vaf,r2_reference,min_channel_vaf"
     assert float(rows[1].split(",")[1]) == pytest.approx(dec.vaf[0], rel=1e-12)
 

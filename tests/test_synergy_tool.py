@@ -49,7 +49,7 @@ def test_csv_with_header_time_and_episode_columns(tmp_path):
             lines.append(f"{t * 0.01},{e},{np.sin(t / 5 + e)},{np.cos(t / 3)},{0.1 * t}")
     path.write_text("\n".join(lines) + "\n")
     assert main(["synergy", str(path), "--type", "spatial", "--definition", "vaf"]) == 0
-    rows = _table(tmp_path / "mocap.spatial.synergy.csv")
+    rows = _table(tmp_path / "mocap.spatial.pca.synergy.csv")
     data = np.loadtxt(path, delimiter=",", skiprows=1)
     episodes = [data[data[:, 1] == e][-40:, 2:] for e in range(3)]
     np.testing.assert_allclose(

@@ -95,7 +95,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         help="R²: 'vaf' = standard variance accounted for (default), 'reference' = the papers' numbers",
     )
     parser.add_argument("--key", default=None, help="array to use in an .npz holding several")
-    parser.add_argument("-o", "--out", default=None, help="output CSV (default: FILE.<type>.synergy.csv)")
+    parser.add_argument("-o", "--out", default=None, help="output CSV (default: FILE.<type>.<method>.synergy.csv)")
     parser.set_defaults(func=_run)
 
 

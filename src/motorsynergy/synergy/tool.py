@@ -150,9 +150,19 @@ def load_episodes(path: str | os.PathLike[str], *, key: str | None = None) -> np
     )
 
 
+#: Columns of an NMF table: for NMF the papers' R² and the chosen definition are the VAF itself, so only
+#: what applies is written.
+NMF_TOOL_COLUMNS = ("k", "vaf", "min_channel_vaf")
+
+
+def tool_columns(dec: SynergyDecomposition) -> tuple[str, ...]:
+    """:data:`TOOL_COLUMNS` for PCA, :data:`NMF_TOOL_COLUMNS` for NMF."""
+    return NMF_TOOL_COLUMNS if dec.method == "nmf" else TOOL_COLUMNS
+
+
 def tool_rows(dec: SynergyDecomposition, definition: Definition) -> list[dict[str, object]]:
-    """Rows of :data:`TOOL_COLUMNS`: R² (``definition``), VAF, the reference R² and the lowest channel VAF
-    per k, then the areas."""
+    """Rows of :func:`tool_columns`: R² (``definition``), VAF, the reference R² and the lowest channel VAF
+    per k, then the areas (NMF: VAF and the lowest channel VAF only)."""
     r2, vaf, ref = dec.r2(definition), dec.r2("vaf"), dec.r2("reference")
     low = dec.channel_vaf().min(axis=1)
     rows: list[dict[str, object]] = [
@@ -221,7 +231,8 @@ def synergy_of_file(
     save_k: int | None = None,
     vaf_threshold: float = 0.90,
 ) -> tuple[SynergyDecomposition, Path]:
-    """Load ``path``, decompose its window and write the R² table (default ``<file>.<kind>.synergy.csv``).
+    """Load ``path``, decompose its window and write the R² table (default ``<file>.<kind>.<method>.synergy.csv``:
+    a PCA run never overwrites an NMF one).
 
     ``definition`` defaults to VAF, the standard for arbitrary data. With ``save``, W, C and the
     reconstruction for ``save_k`` synergies (default: the smallest k with VAF >= ``vaf_threshold``, else K)
@@ -232,7 +243,7 @@ def synergy_of_file(
         data, kind, start=start, length=length, align_joint=align_joint, method=method, nmf_options=nmf_options,
         where=str(path),
     )
-    target = Path(out) if out is not None else Path(path).with_suffix(f".{kind}.synergy.csv")
+    target = Path(out) if out is not None else Path(path).with_suffix(f".{kind}.{method}.synergy.csv")
     if save is not None:
         from motorsynergy.synergy.criteria import smallest_k
 
@@ -243,7 +254,8 @@ def synergy_of_file(
                 where="--k",
                 fix=f"use --k in 1..{dec.n_components}",
             )
-    written = write_csv(target, TOOL_COLUMNS, tool_rows(dec, definition))
+    columns = tool_columns(dec)
+    written = write_csv(target, columns, [{c: row[c] for c in columns} for row in tool_rows(dec, definition)])
     if save is not None:
         stop = data.shape[1] if length is None else start + length
         split = bool((nmf_options or {}).get("split", False))
