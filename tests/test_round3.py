@@ -124,3 +124,24 @@ def test_nmf_tables_hold_what_applies_and_never_overwrite_the_pca_one(tmp_path):
     nmf = (tmp_path / "emg.spatial.nmf.synergy.csv").read_text().splitlines()
     pca = (tmp_path / "emg.spatial.pca.synergy.csv").read_text().splitlines()
     assert nmf[0] == "k,vaf,min_channel_vaf" and pca[0] == "k,r2,vaf,r2_reference,min_channel_vaf"
+
+
+def test_saving_synergies_says_which_k_and_why_when_the_criteria_disagree(tmp_path, capsys):
+    import numpy as np
+
+    rng = np.random.default_rng(3)
+    w = rng.uniform(size=(4, 8))
+    w[3] = 0.0
+    w[3, 7] = 0.3  # a fourth synergy that only one quiet channel needs
+    data = rng.uniform(size=(3, 300, 4)) @ w
+    path = tmp_path / "emg.npy"
+    np.save(path, data)
+    assert main(["synergy", str(path), "--type", "spatial", "--save-synergies", str(tmp_path / "w.npz")]) == 0
+    out = capsys.readouterr().out
+    counts = out.split("number of synergies: ")[1].splitlines()[0]
+    ks = {int(part.split("k = ")[1].split(";")[0]) for part in counts.split(": ")[1:] if "k = " in part}
+    assert len(ks) > 1  # this data: VAF and per-channel say 2, the knee 3
+    assert "(k = 2: the VAF criterion, the default; the criteria disagree, pass --k to choose)" in out
+    assert main(["synergy", str(path), "--type", "spatial", "--save-synergies", str(tmp_path / "w.npz"),
+                 "--k", "3"]) == 0
+    assert "(k = 3: chosen with --k)" in capsys.readouterr().out
