@@ -157,9 +157,10 @@ def _run(args: argparse.Namespace) -> int:
     if args.save_synergies is not None:
         k = args.k if args.k is not None else (count.vaf or dec.n_components)
         found = {v for v in (count.vaf, count.channel_vaf, count.knee) if v is not None}
+        disagree = "; the criteria disagree, pass --k to choose" if len(found) > 1 else ""
         why = "chosen with --k" if args.k is not None else (
-            f"the VAF criterion, the default{'; the criteria disagree, pass --k to choose' if len(found) > 1 else ''}"
-            if count.vaf is not None else "every computed synergy: VAF never reached the threshold")
+            f"the VAF criterion, the default{disagree}" if count.vaf is not None
+            else "every computed synergy: VAF never reached the threshold")
         print(f"wrote {args.save_synergies} (k = {k}: {why})")
     return 0
 
