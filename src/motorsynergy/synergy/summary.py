@@ -186,7 +186,7 @@ def _mean_std(values: list[float]) -> tuple[float, float]:
     return float(arr.mean()), float(arr.std())
 
 
-def population_summary(algorithm: str, rows: list[dict[str, object]]) -> dict[str, object]:
+def population_summary(algorithm: str, rows: list[dict[str, object]], env_id: str = "") -> dict[str, object]:
     """One row of :data:`POPULATION_COLUMNS` over the per-run rows of one algorithm (NaN when empty)."""
     out: dict[str, object] = {"Algorithms": algorithm}
 
@@ -199,7 +199,8 @@ def population_summary(algorithm: str, rows: list[dict[str, object]]) -> dict[st
         out[f"F{x} mean"], out[f"F{x} std"] = _mean_std(col(f"F{x}"))
     few = 0 < len(rows) < MIN_RUNS_FOR_CORRELATION
     if few:
-        warnings.warn(f"{algorithm}: only {len(rows)} run(s), so the across-run correlations (Corr FSA_FP, ...) "
+        who = f"{env_id} {algorithm}" if env_id else algorithm
+        warnings.warn(f"{who}: only {len(rows)} run(s), so the across-run correlations (Corr FSA_FP, ...) "
                       f"are written as NaN: they need at least {MIN_RUNS_FOR_CORRELATION} runs (through two "
                       "points r is always +-1); train more seeds", TooFewRunsWarning, stacklevel=2)
     for s in ("FSA", "DSA", "ASA"):
@@ -261,7 +262,7 @@ def summarize_experiment(experiment_dir: str | os.PathLike[str], *, no_div: bool
     for env_id, groups in sorted(by_env.items()):
         algos = ["SAC", "TD3", *sorted(set(groups) - {"SAC", "TD3"})]
         run_rows = [r for a in algos for r in groups.get(a, [])]
-        population = [population_summary(a, groups.get(a, [])) for a in algos]
+        population = [population_summary(a, groups.get(a, []), env_id) for a in algos]
         folder = root / "summary" / env_id
         write_csv(folder / f"process_all_surface{suffix}.csv", RUN_COLUMNS, run_rows)
         write_csv(folder / f"final_summary{suffix}.csv", POPULATION_COLUMNS, population)
