@@ -240,9 +240,6 @@ class Plan:
                 jobs.append(job)
         return jobs
 
-    def runs_of(self, names: Sequence[str]) -> list[PlanRun]:
-        return [self.get_run(n) for n in names]
-
 
 def _learning_key(config: PipelineConfig) -> str:
     from motorsynergy.rl.common.config import config_to_dict

@@ -289,10 +289,6 @@ class BodyEnv(gym.Env):
         """z of a free root (qpos[2]); needs ``free_root``."""
         return float(self.data.qpos[2])
 
-    def body_position(self, body_id: int) -> np.ndarray:
-        """World position of a body's frame (``xpos``) as of the last kinematics pass."""
-        return self.data.xpos[body_id]
-
     # ------------------------------------------------------------------------------------------- the step
     def step(self, action: Any):
         a = self._check_action(action)
