@@ -2,8 +2,9 @@
 
 All in one run, on the same machine, alternating the contenders ``--repeats`` times:
 
-* ``bare``: the SAC ``update`` alone (the ceiling): jitted, state donated, one fixed device batch,
-  synchronised every step, no env, no buffer.
+* ``bare``: the SAC ``update`` alone (the ceiling): jitted, state donated, its key split inside the jit,
+  one fixed device batch, synchronised every step, no env, no buffer. (An earlier version drew an eager
+  ``jax.random.PRNGKey(i)`` per call, 63-91 µs, which made the loop look faster than the bare update.)
 * ``bare-bf16`` / ``ours-sac-bf16`` / ``ours-td3-bf16``: the same with ``matmul_dtype="bfloat16"``
   (bfloat16 inputs, float32 accumulation in the hidden x hidden products; everything else float32).
 * ``ours-sac`` / ``ours-td3``: the full training loop (``motorsynergy.rl.Trainer``: env steps, host
@@ -50,7 +51,13 @@ class Bare:
 
     def __init__(self, matmul_dtype: str = "float32") -> None:
         cfg = SACConfig(matmul_dtype=matmul_dtype)
-        self.update = jax.jit(make_update(cfg, 6), donate_argnums=0)
+        update = make_update(cfg, 6)
+
+        def step(state, batch):  # the key is split inside the jit, as in the training loop
+            key, k = jax.random.split(state.key)
+            return update(state.replace(key=key), batch, k)
+
+        self.update = jax.jit(step, donate_argnums=0)
         self.state = init_state(cfg, 17, 6, jax.random.PRNGKey(0))
         rng = np.random.default_rng(0)
         self.batch = Batch(*(jnp.asarray(rng.normal(size=s).astype(np.float32))
@@ -59,8 +66,8 @@ class Bare:
 
     def __call__(self, steps: int) -> float:
         t0 = time.perf_counter()
-        for i in range(steps):
-            self.state, m = self.update(self.state, self.batch, jax.random.PRNGKey(i))
+        for _ in range(steps):
+            self.state, m = self.update(self.state, self.batch)
             m["critic_loss"].block_until_ready()
         return steps / (time.perf_counter() - t0)
 
