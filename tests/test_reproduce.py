@@ -248,6 +248,37 @@ def test_overview_never_says_nothing_is_left_while_jobs_run(tmp_path):
     assert view.eta() == 1.0 and "about 0 s left" not in view.header()
 
 
+def test_workers_end_with_a_killed_reproduce(tmp_path):
+    """kill -9 of the coordinator alone: its worker gets SIGTERM from the kernel, checkpoints and stops."""
+    plan = _plan(tmp_path, GOOD.replace("epochs = 2", "epochs = 200\nepoch_length = 200\nwarmup_steps = 50\n"
+                                        "batch_size = 16\neval_episodes = 0\nalgo_config = { hidden = [8] }"))
+    argv = [sys.executable, "-m", "motorsynergy", "reproduce", str(plan), "--scale", "tiny", "--jobs", "1",
+            "--results", str(tmp_path / "r")]
+    coordinator = subprocess.Popen(argv, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    status = tmp_path / "r" / "mine-tiny" / "jobs" / "a-seed-1.json"
+    deadline, pid = time.time() + 300, None
+    while time.time() < deadline and pid is None:
+        record = json.loads(status.read_text() or "{}") if status.is_file() else {}
+        if record.get("stage") == "train" and record.get("done", 0) >= 1:
+            pid = int(record["pid"])
+        time.sleep(0.3)
+    assert pid is not None, "the worker never started training"
+    coordinator.kill()
+    coordinator.wait()
+    deadline = time.time() + 120
+    while time.time() < deadline:
+        try:
+            os.kill(pid, 0)
+        except ProcessLookupError:
+            break
+        time.sleep(0.5)
+    else:
+        os.kill(pid, signal.SIGKILL)
+        pytest.fail("the worker outlived its reproduce")
+    log = (tmp_path / "r" / "mine-tiny" / "jobs" / "a-seed-1.log").read_text()
+    assert "SIGTERM: finishing this epoch" in log
+
+
 # ------------------------------------------------------------------------------------------ end to end
 def _digest(folder: Path) -> dict[str, str]:
     return {str(p.relative_to(folder)): hashlib.sha256(p.read_bytes()).hexdigest()

@@ -23,9 +23,25 @@ from motorsynergy.errors import MotorsynergyError
 from motorsynergy.experiments.plan import Job, Plan, run_slug
 from motorsynergy.experiments.progress import Progress
 
-__all__ = ["JOB_STAGES", "SINGLE_THREAD_ENV", "JobResult", "find_job", "finished_earlier", "job_files",
-           "job_fingerprint", "jobs_dir", "last_error", "read_status", "retry_command", "run_job", "select_jobs",
-           "skip_finished", "worker_argv", "worker_env"]
+__all__ = [
+    "JOB_STAGES",
+    "SINGLE_THREAD_ENV",
+    "JobResult",
+    "die_with_parent",
+    "find_job",
+    "finished_earlier",
+    "job_files",
+    "job_fingerprint",
+    "jobs_dir",
+    "last_error",
+    "read_status",
+    "retry_command",
+    "run_job",
+    "select_jobs",
+    "skip_finished",
+    "worker_argv",
+    "worker_env",
+]
 
 #: The stages of one job; summarize and report run once for the whole plan, after every job.
 JOB_STAGES = ("train", "collect", "analyze")
@@ -151,6 +167,19 @@ def retry_command(source: str, job: Job, results: str | Path, executor: str = "l
     if executor != "local":
         argv += ["--executor", executor] + (["--address", address] if address else [])
     return shlex.join(argv)
+
+
+def die_with_parent() -> None:
+    """``preexec_fn`` of a local worker: the kernel sends it SIGTERM when ``reproduce`` dies (Linux
+    ``PR_SET_PDEATHSIG``), even by ``kill -9``; the worker then finishes its epoch, writes a resumable
+    checkpoint and stops, so no orphan trains on without the experiment's lock. Elsewhere: nothing."""
+    import ctypes
+    import signal
+
+    try:
+        ctypes.CDLL(None, use_errno=True).prctl(1, int(signal.SIGTERM))  # 1 = PR_SET_PDEATHSIG
+    except (OSError, AttributeError):
+        pass
 
 
 def worker_env() -> dict[str, str]:

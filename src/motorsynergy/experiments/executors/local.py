@@ -10,6 +10,7 @@ from typing import Any
 
 from motorsynergy.experiments.jobs import (
     JobResult,
+    die_with_parent,
     job_files,
     last_error,
     read_status,
@@ -74,7 +75,7 @@ def run_local(plan: Plan, jobs: Sequence[Job], results: str | Path, experiment: 
                 handle.write(f"\n=== {time.strftime('%Y-%m-%d %H:%M:%S')} {job.label}\n".encode())
                 handle.flush()
                 process = subprocess.Popen(worker_argv(plan, job, results, status), stdout=handle,
-                                           stderr=subprocess.STDOUT, env=env)
+                                           stderr=subprocess.STDOUT, env=env, preexec_fn=die_with_parent)
                 running[job.label] = (job, process, time.time(), log, status, handle)
                 overview.job_started(job)
             time.sleep(poll)
