@@ -137,7 +137,7 @@ def synergy_development(groups: Sequence[Group], *, performance: str = "P") -> F
     for ax, s in zip(axes, series, strict=True):
         right = ax.twinx()
         third = ax.twinx()
-        third.spines["right"].set_position(("axes", 1.42))
+        third.spines["right"].set_position(("axes", 1.36))
         for a in (right, third):
             a.spines["right"].set_visible(True)
             a.grid(False)
@@ -152,14 +152,16 @@ def synergy_development(groups: Sequence[Group], *, performance: str = "P") -> F
                 third,
                 [(r.synergy["env_steps"], _column(r, pi_name)) for r in s.runs],
                 label=pi_name,
-                color=color(5),
+                color=color(1),  # vermillion: far from P's blue
             ),
         ]
         ax.set_ylabel(LABELS["SA"], color=color(2))
         right.set_ylabel(LABELS[p_name], color=color(0))
-        third.set_ylabel(LABELS[pi_name], color=color(5))
+        third.set_ylabel(LABELS[pi_name], color=color(1))
         ax.set_title(s.label)
-        ax.legend(lines, [line.get_label() for line in lines], loc="lower right")
+        # below the axes, where it covers no band
+        ax.legend(lines, [line.get_label() for line in lines], loc="upper center", bbox_to_anchor=(0.5, -0.22),
+                  ncol=3, frameon=False)
         _common_notes(fig, s.runs, ("SA", p_name, pi_name))
     _finish(axes)
     return fig
