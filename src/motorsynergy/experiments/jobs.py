@@ -27,7 +27,6 @@ __all__ = [
     "JOB_STAGES",
     "SINGLE_THREAD_ENV",
     "JobResult",
-    "die_with_parent",
     "find_job",
     "finished_earlier",
     "job_files",
@@ -39,6 +38,7 @@ __all__ = [
     "run_job",
     "select_jobs",
     "skip_finished",
+    "with_parent_death_signal",
     "worker_argv",
     "worker_env",
 ]
@@ -169,17 +169,25 @@ def retry_command(source: str, job: Job, results: str | Path, executor: str = "l
     return shlex.join(argv)
 
 
-def die_with_parent() -> None:
-    """``preexec_fn`` of a local worker: the kernel sends it SIGTERM when ``reproduce`` dies (Linux
-    ``PR_SET_PDEATHSIG``), even by ``kill -9``; the worker then finishes its epoch, writes a resumable
-    checkpoint and stops, so no orphan trains on without the experiment's lock. Elsewhere: nothing."""
-    import ctypes
-    import signal
+#: Runs ``argv[3:]`` (``exec``) after asking the kernel to send it signal ``argv[2]`` when its parent
+#: dies (Linux ``PR_SET_PDEATHSIG``); exits 137 at once if the parent (pid ``argv[1]``) is already gone.
+#: Without ``prctl`` (not Linux) it just execs. A launcher rather than a ``preexec_fn``: forking a
+#: process that has started JAX's threads and running Python in the child can deadlock.
+LAUNCHER = """\
+import ctypes, os, signal, sys
+try:
+    ctypes.CDLL(None, use_errno=True).prctl(1, int(sys.argv[2]))  # PR_SET_PDEATHSIG
+except (OSError, AttributeError):
+    pass
+if os.getppid() != int(sys.argv[1]):
+    sys.exit(137)
+os.execv(sys.argv[3], sys.argv[3:])
+"""
 
-    try:
-        ctypes.CDLL(None, use_errno=True).prctl(1, int(signal.SIGTERM))  # 1 = PR_SET_PDEATHSIG
-    except (OSError, AttributeError):
-        pass
+
+def with_parent_death_signal(argv: Sequence[str], signum: int) -> list[str]:
+    """``argv`` run through :data:`LAUNCHER`: the kernel sends it ``signum`` when this process dies."""
+    return [sys.executable, "-c", LAUNCHER, str(os.getpid()), str(int(signum)), *argv]
 
 
 def worker_env() -> dict[str, str]:

@@ -44,6 +44,7 @@ from motorsynergy.experiments.jobs import (
     last_error,
     read_status,
     skip_finished,
+    with_parent_death_signal,
     worker_argv,
     worker_env,
 )
@@ -57,18 +58,6 @@ __all__ = ["RETRIES", "import_ray", "run_ray", "run_task", "task_spec"]
 RETRIES = 3
 #: Seconds a cancelled task gives its worker to finish its checkpoint before killing it.
 GRACE_SECONDS = 120.0
-#: Runs ``argv[2:]`` (``exec``) after asking the kernel to SIGKILL it when its parent dies; exits 137
-#: at once if the parent (pid ``argv[1]``) is already gone. Without ``prctl`` (not Linux) it just execs.
-_LAUNCHER = """\
-import ctypes, os, signal, sys
-try:
-    ctypes.CDLL(None, use_errno=True).prctl(1, int(signal.SIGKILL))  # PR_SET_PDEATHSIG
-except (OSError, AttributeError):
-    pass
-if os.getppid() != int(sys.argv[1]):
-    sys.exit(137)
-os.execv(sys.argv[2], sys.argv[2:])
-"""
 _ATTEMPT = "--- attempt "
 
 
@@ -152,7 +141,7 @@ def run_task(spec: Mapping[str, Any]) -> dict[str, Any]:
     with open(log, "ab") as handle:
         handle.write(f"{_ATTEMPT}{attempt} on {host} at {time.strftime('%Y-%m-%d %H:%M:%S')}\n".encode())
         handle.flush()
-        process = subprocess.Popen([sys.executable, "-c", _LAUNCHER, str(os.getpid()), *argv], stdout=handle,
+        process = subprocess.Popen(with_parent_death_signal(argv, signal.SIGKILL), stdout=handle,
                                    stderr=subprocess.STDOUT, env=worker_env())
         try:
             while process.poll() is None:

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import signal
 import subprocess
 import time
 from collections.abc import Sequence
@@ -10,11 +11,11 @@ from typing import Any
 
 from motorsynergy.experiments.jobs import (
     JobResult,
-    die_with_parent,
     job_files,
     last_error,
     read_status,
     skip_finished,
+    with_parent_death_signal,
     worker_argv,
     worker_env,
 )
@@ -74,8 +75,9 @@ def run_local(plan: Plan, jobs: Sequence[Job], results: str | Path, experiment: 
                 handle = open(log, "ab")
                 handle.write(f"\n=== {time.strftime('%Y-%m-%d %H:%M:%S')} {job.label}\n".encode())
                 handle.flush()
-                process = subprocess.Popen(worker_argv(plan, job, results, status), stdout=handle,
-                                           stderr=subprocess.STDOUT, env=env, preexec_fn=die_with_parent)
+                # SIGTERM when this process dies, even by kill -9: the worker checkpoints and stops
+                argv = with_parent_death_signal(worker_argv(plan, job, results, status), signal.SIGTERM)
+                process = subprocess.Popen(argv, stdout=handle, stderr=subprocess.STDOUT, env=env)
                 running[job.label] = (job, process, time.time(), log, status, handle)
                 overview.job_started(job)
             time.sleep(poll)
