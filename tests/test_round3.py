@@ -145,3 +145,23 @@ def test_saving_synergies_says_which_k_and_why_when_the_criteria_disagree(tmp_pa
     assert main(["synergy", str(path), "--type", "spatial", "--save-synergies", str(tmp_path / "w.npz"),
                  "--k", "3"]) == 0
     assert "(k = 3: chosen with --k)" in capsys.readouterr().out
+
+
+def test_a_binary_plan_or_config_file_is_one_clear_error(tmp_path, capsys):
+    binary = bytes(range(256)) * 4
+    (tmp_path / "plan.toml").write_bytes(binary)
+    with pytest.raises(MotorsynergyError, match="not a text file"):
+        load_plan(tmp_path / "plan.toml")
+    (tmp_path / "train.toml").write_bytes(binary)
+    assert main(["train", "--config", str(tmp_path / "train.toml")]) == 2
+    assert "not a text file" in capsys.readouterr().err
+
+
+@pytest.mark.parametrize(("name", "text"), [
+    ("train.json", '{"epochs": 2, "epochs": 5}'),
+    ("train.yaml", "epochs: 2\nepochs: 5\n"),
+])
+def test_a_key_given_twice_in_a_config_file_is_refused(tmp_path, capsys, name, text):
+    (tmp_path / name).write_text(text)
+    assert main(["train", "--config", str(tmp_path / name)]) == 2
+    assert "appear twice" in capsys.readouterr().err

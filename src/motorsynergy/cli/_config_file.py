@@ -32,6 +32,33 @@ __all__ = ["SUFFIXES", "is_run_json", "read_config_file"]
 SUFFIXES = (".toml", ".yaml", ".yml", ".json")
 
 
+class DuplicateKeyError(ValueError):
+    """A mapping in a config file names one key twice (the last would silently win)."""
+
+
+def _no_duplicates(pairs: list[tuple[str, Any]]) -> dict[str, Any]:
+    keys = [k for k, _ in pairs]
+    twice = sorted({k for k in keys if keys.count(k) > 1})
+    if twice:
+        raise DuplicateKeyError(f"the key(s) {twice} appear twice in one mapping; one value would be ignored")
+    return dict(pairs)
+
+
+def _load_yaml(text: str) -> Any:
+    """``yaml.safe_load`` (plain data only, never objects) that refuses a key given twice in a mapping."""
+    import yaml
+
+    class Loader(yaml.SafeLoader):
+        pass
+
+    def mapping(loader: yaml.SafeLoader, node: yaml.MappingNode) -> dict[str, Any]:
+        return _no_duplicates([(loader.construct_object(k, deep=True), loader.construct_object(v, deep=True))
+                               for k, v in node.value])
+
+    Loader.add_constructor(yaml.resolver.BaseResolver.DEFAULT_MAPPING_TAG, mapping)
+    return yaml.load(text, Loader=Loader)
+
+
 def is_run_json(data: dict[str, Any]) -> bool:
     """Whether ``data`` is a training run's ``run.json`` (it has the training ``config`` and a ``status``)."""
     return isinstance(data.get("config"), dict) and "status" in data and "env_id" in data
@@ -50,6 +77,9 @@ def read_config_file(path: str | os.PathLike[str], *, train_key: str | None = No
                                 fix=f"use one of {', '.join(SUFFIXES)}")
     try:
         text = path.read_text(encoding="utf-8")
+    except UnicodeDecodeError as exc:
+        raise MotorsynergyError(f"not a text file (byte {exc.start} is not UTF-8)", where=str(path),
+                                fix="pass a TOML, YAML or JSON config file") from exc
     except OSError as exc:
         raise MotorsynergyError(f"cannot read the config file: {exc.strerror or exc}", where=str(path),
                                 fix="check the path given to --config") from exc
@@ -59,11 +89,9 @@ def read_config_file(path: str | os.PathLike[str], *, train_key: str | None = No
 
             data: Any = tomllib.loads(text)
         elif suffix in (".yaml", ".yml"):
-            import yaml
-
-            data = yaml.safe_load(text)  # safe_load: plain data only, never objects
+            data = _load_yaml(text)
         else:
-            data = json.loads(text)
+            data = json.loads(text, object_pairs_hook=_no_duplicates)
     except Exception as exc:  # each parser has its own error type; all mean the same here
         raise MotorsynergyError(f"not valid {suffix[1:].upper()}: {exc}", where=str(path),
                                 fix="fix the syntax error at the place named") from exc

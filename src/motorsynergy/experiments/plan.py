@@ -367,6 +367,9 @@ def load_plan(source: str | Path) -> Plan:
     try:
         text = path.read_text(encoding="utf-8")
         data = tomllib.loads(text)
+    except UnicodeDecodeError as exc:
+        raise MotorsynergyError(f"not a text file (byte {exc.start} is not UTF-8)", where=str(path),
+                                fix="pass a TOML plan file (docs/reproducing.md, 'Plan files')") from exc
     except (OSError, tomllib.TOMLDecodeError) as exc:
         raise MotorsynergyError(f"cannot read the plan: {exc}", where=str(path),
                                 fix="fix the TOML syntax at the line named") from exc
