@@ -165,3 +165,18 @@ def test_a_key_given_twice_in_a_config_file_is_refused(tmp_path, capsys, name, t
     (tmp_path / name).write_text(text)
     assert main(["train", "--config", str(tmp_path / name)]) == 2
     assert "appear twice" in capsys.readouterr().err
+
+
+def test_synergy_refuses_strings_complex_values_and_lying_headers(tmp_path, capsys):
+    import numpy as np
+
+    np.save(tmp_path / "s.npy", np.array([[["a", "b"]] * 5] * 2))
+    np.save(tmp_path / "c.npy", np.ones((2, 5, 2)) * (1 + 1j))
+    header = np.lib.format.header_data_from_array_1_0(np.zeros((2, 5, 2)))
+    header["shape"] = (2, 10**12, 80)  # about 9.5 TiB of float64 claimed
+    with open(tmp_path / "big.npy", "wb") as f:
+        np.lib.format.write_array_header_1_0(f, header)
+        f.write(b"\0" * 160)
+    for name, message in (("s", "holds strings"), ("c", "complex numbers"), ("big", "the header claims")):
+        assert main(["synergy", str(tmp_path / f"{name}.npy"), "--type", "spatial"]) == 2
+        assert message in capsys.readouterr().err

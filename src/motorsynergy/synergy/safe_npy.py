@@ -161,8 +161,14 @@ def read_npy(path: str | os.PathLike[str], *, allow_objects: bool = False) -> An
     if not path.is_file():
         raise MotorsynergyError("file not found", where=str(path), fix="check the folder layout")
     with path.open("rb") as handle:
-        _shape, _fortran, dtype = _read_header(handle, path)
+        shape, _fortran, dtype = _read_header(handle, path)
         if not dtype.hasobject:
+            claimed = int(np.prod(shape, dtype=object)) * dtype.itemsize
+            present = path.stat().st_size - handle.tell()
+            if claimed > present:  # refuse before numpy tries to allocate what the header claims
+                raise MotorsynergyError(
+                    f"the header claims {claimed:,} bytes of data, the file holds {present:,}",
+                    where=str(path), fix="the file is truncated or its header damaged: copy it again")
             handle.seek(0)
             try:
                 return np.load(handle, allow_pickle=False)

@@ -52,6 +52,18 @@ TOOL_COLUMNS = ("k", "r2", "vaf", "r2_reference", "min_channel_vaf")
 SYNERGY_FILE_KEYS = ("W", "C", "reconstruction", "data", "mean", "vaf", "k", "kind", "method", "split")
 
 
+def _real(arr: np.ndarray, where: str) -> np.ndarray:
+    """``arr`` as float64 if it holds real numbers; strings, complex values and the like are refused (a cast
+    would fail with a traceback, or drop the imaginary part without a word)."""
+    arr = np.asarray(arr)
+    if arr.dtype.kind not in "biuf":
+        what = {"c": "complex numbers (the imaginary part would be dropped)", "U": "strings", "S": "bytes"}
+        raise MotorsynergyError(f"the data holds {what.get(arr.dtype.kind, f'values of type {arr.dtype}')}, "
+                                "not real numbers", where=where,
+                                fix="save a real numeric array, e.g. np.save(path, np.asarray(x, dtype=float))")
+    return arr.astype(np.float64)
+
+
 def _as_episodes(arr: np.ndarray, where: str) -> np.ndarray:
     if arr.ndim == 2:
         return arr[None]
@@ -123,7 +135,7 @@ def load_episodes(path: str | os.PathLike[str], *, key: str | None = None) -> np
     where = str(path)
     suffix = path.suffix.lower()
     if suffix == ".npy":
-        return _as_episodes(np.asarray(read_npy(path, allow_objects=False), dtype=np.float64), where)
+        return _as_episodes(_real(read_npy(path, allow_objects=False), where), where)
     if suffix == ".npz":
         if path.is_file() and not zipfile.is_zipfile(path):
             raise MotorsynergyError(
@@ -133,7 +145,7 @@ def load_episodes(path: str | os.PathLike[str], *, key: str | None = None) -> np
         if key is not None:
             if key not in arrays:
                 raise MotorsynergyError(f"no array {key!r}; found {sorted(arrays)}", where=where, fix="pick one")
-            return _as_episodes(arrays[key].astype(np.float64), where)
+            return _as_episodes(_real(arrays[key], where), where)
         if "actions" in arrays and "lengths" in arrays:  # a motorsynergy rollout file
             data = arrays.get("applied_actions", arrays["actions"]).astype(np.float64)
             data = _as_episodes(data, where)
@@ -142,7 +154,7 @@ def load_episodes(path: str | os.PathLike[str], *, key: str | None = None) -> np
             raise MotorsynergyError(
                 f"the archive holds {sorted(arrays)}; which one is the data?", where=where, fix="pass --key NAME"
             )
-        return _as_episodes(next(iter(arrays.values())).astype(np.float64), where)
+        return _as_episodes(_real(next(iter(arrays.values())), where), where)
     if suffix == ".csv":
         return _load_csv(path)
     raise MotorsynergyError(
