@@ -36,8 +36,14 @@ NAMES = {
 
 def run_metrics(run: Run) -> dict[str, float]:
     """FSA, DSA, ASA, FP, FPI, FE, FPP, FPPI and the correlations of one run (training order)."""
+    import warnings
+
+    from motorsynergy.synergy.summary import TooFewCheckpointsWarning
+
     table = run.synergy
-    row = run_summary(run.label, {k: table[k] for k in ("Surface Area", "P", "PI", "E", "PP", "PPI")})
+    with warnings.catch_warnings():  # the summary stage says it once; a figure just has no such correlation
+        warnings.simplefilter("ignore", TooFewCheckpointsWarning)
+        row = run_summary(run.label, {k: table[k] for k in ("Surface Area", "P", "PI", "E", "PP", "PPI")})
     return {k: float(v) for k, v in row.items() if k != "Trials"}
 
 
