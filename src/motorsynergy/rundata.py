@@ -236,6 +236,13 @@ class Rollouts:
                 )
 
 
+def episode_sums(values: np.ndarray, lengths: np.ndarray) -> np.ndarray:
+    """Per-episode sums of a ``(N, L)`` info term, each episode over its own length (NaN padding ignored)."""
+    values = np.asarray(values, dtype=np.float64)
+    steps = np.arange(values.shape[1])[None, :] < np.asarray(lengths)[:, None]
+    return np.where(steps, np.nan_to_num(values), 0.0).sum(axis=1)
+
+
 def episode_stats(
     info: Mapping[str, np.ndarray],
     lengths: np.ndarray,
@@ -250,10 +257,9 @@ def episode_stats(
     Standard deviations are population (ddof 0), as numpy's default in the reference.
     """
     lengths = np.asarray(lengths)
-    steps = np.arange(np.shape(info[ENERGY])[1])[None, :] < lengths[:, None]
 
     def sums(key: str) -> np.ndarray:
-        return np.where(steps, np.nan_to_num(np.asarray(info[key], dtype=np.float64)), 0.0).sum(axis=1)
+        return episode_sums(info[key], lengths)
 
     ori = sums(ORI_REWARD) + lengths * speed_offset
     energy = sums(ENERGY)

@@ -220,9 +220,10 @@ def _sides(plan: Plan, scale: str, results: str | Path, claim: Claim) -> list[tu
 
 
 def _choices(claim: Claim) -> dict[str, Any]:
-    keys = ("from_step", "skip_checkpoints", "final_checkpoints", "min_checkpoints", "pooled", "speed_tolerance",
-            "min_rise", "require_learned")
-    return {k: getattr(claim, k) for k in keys}
+    """The claim's declared analysis choices (all but ``primary``, which the table shows apart)."""
+    from motorsynergy.experiments.plan import CLAIM_CHOICES
+
+    return {k: getattr(claim, k) for k in CLAIM_CHOICES if k != "primary"}
 
 
 def _test(claim: Claim, label: str, sides: list[list[SeedValue]]) -> ClaimTest:

@@ -69,8 +69,7 @@ def _verdict(test: ClaimTest) -> str:
 
 
 def _n(test: ClaimTest) -> str:
-    return " vs ".join(f"{used}/{len(side)}" for used, side in zip(test.n_used, test.sides, strict=False)) or \
-        " vs ".join(f"0/{len(side)}" for side in test.sides)
+    return " vs ".join(f"{used}/{len(side)}" for used, side in zip(test.n_used, test.sides, strict=True))
 
 
 def claims_markdown(plan: Plan, scale: str, tests: Sequence[ClaimTest]) -> str:

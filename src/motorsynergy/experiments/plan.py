@@ -35,7 +35,8 @@ from typing import Any
 from motorsynergy.errors import MotorsynergyError
 from motorsynergy.experiments.config import PipelineConfig
 
-__all__ = ["CLAIM_TESTS", "SHIPPED_PLANS", "Claim", "Group", "Job", "Plan", "PlanRun", "load_plan"]
+__all__ = ["CLAIM_CHOICES", "CLAIM_TESTS", "SHIPPED_PLANS", "Claim", "Group", "Job", "Plan", "PlanRun",
+           "load_plan"]
 
 #: The plans shipped with the package (``motorsynergy/plans/<name>.toml``).
 SHIPPED_PLANS = ("paper1", "paper2", "paper3")
@@ -46,19 +47,11 @@ _TOP_KEYS = {"plan", "defaults", "scales", "runs", "groups", "claims"}
 _PLAN_KEYS = {"name", "title", "description"}
 _RUN_KEYS = {"name", "env_id", "description"}
 _GROUP_KEYS = {"name", "runs", "figures"}
-#: A claim's keys; the statistical choices (docs/reproducing.md, 'Claims') with their types and defaults.
-_CLAIM_CHOICES: dict[str, tuple[type | tuple[type, ...], Any]] = {
-    "primary": (bool, False),
-    "from_step": (int, 0),
-    "skip_checkpoints": (int, 0),
-    "final_checkpoints": (int, 3),
-    "min_checkpoints": (int, 5),
-    "pooled": (bool, False),
-    "speed_tolerance": ((int, float), 0.10),
-    "min_rise": ((int, float), None),
-    "require_learned": (bool, None),
-}
-_CLAIM_KEYS = {"name", "text", "test", "metric", "runs", "scales", *_CLAIM_CHOICES}
+#: A claim's statistical choices (docs/reproducing.md, 'Claims'): fields of :class:`Claim`, whose annotations
+#: and defaults are their types and defaults.
+CLAIM_CHOICES = ("primary", "from_step", "skip_checkpoints", "final_checkpoints", "min_checkpoints", "pooled",
+                  "speed_tolerance", "min_rise", "require_learned")
+_CLAIM_KEYS = {"name", "text", "test", "metric", "runs", "scales", *CLAIM_CHOICES}
 #: Pipeline settings a plan may set beside the training fields.
 _PIPELINE_KEYS = {"collect", "collect_every", "analysis_agent", "analysis"}
 #: Training fields a plan does not set: the executor sets them per job.
@@ -477,28 +470,31 @@ def load_plan(source: str | Path) -> Plan:
 
 
 def _claim_choices(check: _Checker, item: Mapping[str, Any], text: str) -> dict[str, Any]:
-    """A claim's statistical choices, type-checked (a bool is not a number here)."""
+    """A claim's statistical choices, checked against the types of :class:`Claim` (a bool is not a number)."""
+    import typing
+
+    from motorsynergy.rl.common.config import type_description, value_has_type
+
+    hints = typing.get_type_hints(Claim)
+    defaults = {f.name: f.default for f in dataclasses.fields(Claim)}
     out: dict[str, Any] = {}
     after = _line_of(text, str(item["name"]))
-    for key, (kind, default) in _CLAIM_CHOICES.items():
-        value = item.get(key, default)
-        numeric = kind is not bool and isinstance(value, bool)
-        if value is not None and (numeric or not isinstance(value, kind)):
-            raise check.fail(f"claim {item['name']!r}: {key} must be {_kind_name(kind)}, got {value!r}", key,
-                             fix=f"e.g. {key} = {default if default is not None else 500}", after=after)
+    for key in CLAIM_CHOICES:
+        value, default = item.get(key, defaults[key]), defaults[key]
+        example = f"e.g. {key} = {default if default is not None else 500}"
+        if not value_has_type(value, hints[key]):
+            wanted = type_description(hints[key])
+            raise check.fail(f"claim {item['name']!r}: {key} must be {wanted}, got {value!r}", key, fix=example,
+                             after=after)
         if isinstance(value, int | float) and not isinstance(value, bool) and value < 0:
-            raise check.fail(f"claim {item['name']!r}: {key} must be >= 0, got {value!r}", key,
-                             fix=f"e.g. {key} = {default if default is not None else 500}", after=after)
+            raise check.fail(f"claim {item['name']!r}: {key} must be >= 0, got {value!r}", key, fix=example,
+                             after=after)
         out[key] = value
     for key in ("final_checkpoints", "min_checkpoints"):
         if out[key] < 1:
             raise check.fail(f"claim {item['name']!r}: {key} must be >= 1", key, fix=f"e.g. {key} = 3",
                              after=after)
     return out
-
-
-def _kind_name(kind: type | tuple[type, ...]) -> str:
-    return {bool: "true or false", int: "a whole number"}.get(kind, "a number")  # type: ignore[call-overload]
 
 
 def _check_claim_metric(check: _Checker, claim: Claim, text: str) -> None:

@@ -30,6 +30,7 @@ import numpy as np
 
 from motorsynergy.errors import MotorsynergyError
 from motorsynergy.infokeys import ENERGY, FORWARD_VELOCITY
+from motorsynergy.rundata import episode_sums
 from motorsynergy.synergy.tables import read_csv, write_csv
 
 __all__ = [
@@ -79,14 +80,12 @@ def motion_stats(rollouts: Any, dt: float) -> dict[str, float]:
     """Mean speed, distance, energy per metre and episode length of one checkpoint's rollouts."""
     lengths = np.asarray(rollouts.lengths, dtype=np.int64)
     info = rollouts.info
-    steps = np.arange(np.shape(info[ENERGY])[1])[None, :] < lengths[:, None] if ENERGY in info else None
     out = {"speed_m_s": math.nan, "distance_m": math.nan, "energy_per_m": math.nan,
            "episode_steps": float(lengths.mean())}
-    if FORWARD_VELOCITY not in info or steps is None:
+    if FORWARD_VELOCITY not in info or ENERGY not in info:
         return out
-    velocity = np.where(steps, np.nan_to_num(np.asarray(info[FORWARD_VELOCITY], dtype=np.float64)), 0.0)
-    energy = np.where(steps, np.nan_to_num(np.asarray(info[ENERGY], dtype=np.float64)), 0.0).sum(axis=1)
-    per_episode = velocity.sum(axis=1)
+    energy = episode_sums(info[ENERGY], lengths)
+    per_episode = episode_sums(info[FORWARD_VELOCITY], lengths)
     distance = float((per_episode * dt).mean())
     out["speed_m_s"] = float((per_episode / np.maximum(lengths, 1)).mean())
     out["distance_m"] = distance

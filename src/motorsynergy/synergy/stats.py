@@ -197,15 +197,13 @@ def n_for_power(d: float, alpha: float = 0.05, power: float = 0.8, n_max: int = 
 
 
 def pearson_r(x: Sequence[float] | np.ndarray, y: Sequence[float] | np.ndarray) -> float:
-    """Pearson's r; NaN for fewer than 3 points or a constant series."""
+    """Pearson's r of the points where both are finite (:func:`motorsynergy.synergy.summary.pearson`); NaN for
+    fewer than 3 such points or a constant series."""
+    from motorsynergy.synergy.summary import pearson
+
     a, b = np.asarray(x, dtype=np.float64), np.asarray(y, dtype=np.float64)
     keep = np.isfinite(a) & np.isfinite(b)
-    a, b = a[keep], b[keep]
-    if a.size < 3:
-        return math.nan
-    da, db = a - a.mean(), b - b.mean()
-    denom = math.sqrt(float(da @ da) * float(db @ db))
-    return float(da @ db / denom) if denom > 0 else math.nan
+    return pearson(a[keep], b[keep]) if int(keep.sum()) >= 3 else math.nan
 
 
 def spearman(x: Sequence[float] | np.ndarray, y: Sequence[float] | np.ndarray) -> float:

@@ -15,7 +15,7 @@ from typing import Any, Literal
 from motorsynergy.errors import MotorsynergyError
 
 __all__ = ["MATMUL_DTYPES", "TrainConfig", "check_field_types", "check_hidden", "check_matmul_dtype",
-           "check_positive", "config_to_dict", "default_config", "flag_of"]
+           "check_positive", "config_to_dict", "default_config", "flag_of", "type_description", "value_has_type"]
 
 #: Allowed ``matmul_dtype`` values of the learners' configs (see ``rl/common/networks.py``).
 MATMUL_DTYPES = ("float32", "bfloat16")
@@ -26,7 +26,7 @@ def flag_of(name: str, prefix: str = "--") -> str:
     return prefix + name.replace("_", "-")
 
 
-def _type_ok(value: Any, hint: Any) -> bool:
+def value_has_type(value: Any, hint: Any) -> bool:
     """Whether ``value`` fits the annotation ``hint`` (a whole number for int, never a bool for a number)."""
     import numbers
     import types
@@ -36,13 +36,13 @@ def _type_ok(value: Any, hint: Any) -> bool:
     if hint is Any:
         return True
     if origin in (typing.Union, types.UnionType):
-        return any(_type_ok(value, a) for a in args)
+        return any(value_has_type(value, a) for a in args)
     if hint is type(None):
         return value is None
     if origin is Literal:
         return value in args
     if hint is bool:
-        return isinstance(value, bool | np_bool())
+        return isinstance(value, bool | _numpy_bool())
     if hint is int:
         return isinstance(value, numbers.Integral) and not isinstance(value, bool)
     if hint is float:
@@ -53,20 +53,20 @@ def _type_ok(value: Any, hint: Any) -> bool:
         if not isinstance(value, tuple | list):
             return False
         if len(args) == 2 and args[1] is Ellipsis:
-            return all(_type_ok(v, args[0]) for v in value)
-        return len(args) == len(value) and all(_type_ok(v, a) for v, a in zip(value, args, strict=True))
+            return all(value_has_type(v, args[0]) for v in value)
+        return len(args) == len(value) and all(value_has_type(v, a) for v, a in zip(value, args, strict=True))
     if origin is dict or hint is dict:
         return isinstance(value, dict)
     return True  # a type this check does not know: left to the config's own validation
 
 
-def np_bool() -> type:
+def _numpy_bool() -> type:
     import numpy as np
 
     return np.bool_
 
 
-def _type_name(hint: Any) -> str:
+def type_description(hint: Any) -> str:
     import typing
 
     origin, args = typing.get_origin(hint), typing.get_args(hint)
@@ -77,7 +77,7 @@ def _type_name(hint: Any) -> str:
         return f"a list of {plural.get(args[0], 'values')}" if args and args[-1] is Ellipsis else "a list"
     names = {int: "a whole number", float: "a number", bool: "true or false", str: "a string", dict: "a table"}
     if args and origin is not None:
-        return " or ".join(_type_name(a) if a is not type(None) else "null" for a in args)
+        return " or ".join(type_description(a) if a is not type(None) else "null" for a in args)
     return names.get(hint, getattr(hint, "__name__", str(hint)))
 
 
@@ -93,9 +93,9 @@ def check_field_types(config: Any, where: str, flag_prefix: str = "--") -> None:
     for f in dataclasses.fields(config):
         value = getattr(config, f.name)
         hint = hints.get(f.name, Any)
-        if not _type_ok(value, hint):
-            raise MotorsynergyError(f"{f.name} must be {_type_name(hint)}, got {value!r}", where=where,
-                                    fix=f"give {flag_of(f.name, flag_prefix)} {_type_name(hint)}")
+        if not value_has_type(value, hint):
+            raise MotorsynergyError(f"{f.name} must be {type_description(hint)}, got {value!r}", where=where,
+                                    fix=f"give {flag_of(f.name, flag_prefix)} {type_description(hint)}")
 
 
 def check_positive(where: str, flag_prefix: str = "--", **values: float) -> None:
