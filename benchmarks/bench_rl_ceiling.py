@@ -5,7 +5,7 @@ In one process, on one core (run it under ``taskset -c N``), for each network wi
 * **ceiling**: the single-thread float32 matmul rate, GFLOP/s of a jitted 1024x1024x1024 product;
 * **flops per env step**: XLA's own count (``cost_analysis``) of the jitted learning call (one SAC update
   and the next exploration action);
-* **loop**: env steps/s of the training loop (``Trainer._collect``: env step, buffer insert and sample,
+* **loop**: env steps/s of the training loop (``Collector.learn``: env step, buffer insert and sample,
   the jitted call, reading the action), wall time and CPU time of the process;
 * **components**, each timed alone: the env step with a random action, the buffer sample, the jitted call
   on a fixed batch (synchronised), and the end-of-epoch metric read per step;
@@ -60,8 +60,8 @@ def measure(hidden: int, batch: int, steps: int, env_id: str) -> dict[str, float
     trainer = Trainer(TrainConfig(env_id=env_id, algo="sac", algo_config=SACConfig(hidden=(hidden, hidden)),
                                   epochs=1, epoch_length=steps, warmup_steps=1000, batch_size=batch,
                                   eval_episodes=0, checkpoint_every=10, results=tmp))
-    trainer._collect(1000, learn=False)
-    trainer._collect(200, learn=True)  # compile
+    trainer.collector.warmup(1000)
+    trainer.collector.learn(200, trainer.seed_batch)  # compile
     batch_np = trainer.buffer.sample(trainer.rngs, batch)
     obs = np.zeros((1, trainer.spec.obs_dim), np.float32)
     seeds = trainer.seed_batch
@@ -69,7 +69,7 @@ def measure(hidden: int, batch: int, steps: int, env_id: str) -> dict[str, float
                   .compile().cost_analysis()["flops"])
     # the loop
     w, c = time.perf_counter(), time.process_time()
-    _, metrics = trainer._collect(steps, learn=True)
+    _, metrics = trainer.collector.learn(steps, trainer.seed_batch)
     loop_wall, loop_cpu = time.perf_counter() - w, time.process_time() - c
     read_wall, _ = timed(lambda: seeds.stack_metrics(metrics, trainer.metric_names))
     # components

@@ -19,8 +19,8 @@ from motorsynergy.rl import TrainConfig, Trainer
 def make(mode: str, n_seeds: int, tmp: str) -> Trainer:
     trainer = Trainer(TrainConfig(env_id="HalfCheetah-v5", seeds=tuple(range(1, n_seeds + 1)), epochs=1,
                                   epoch_length=1000, eval_episodes=0, seed_batching=mode, results=tmp))
-    trainer._collect(1000, learn=False)
-    trainer._collect(100, learn=True)  # compile
+    trainer.collector.warmup(1000)
+    trainer.collector.learn(100, trainer.seed_batch)  # compile
     return trainer
 
 
@@ -36,7 +36,7 @@ def main() -> None:
         for _ in range(args.repeats):
             for mode, trainer in trainers.items():
                 t0 = time.perf_counter()
-                trainer._collect(args.steps, learn=True)
+                trainer.collector.learn(args.steps, trainer.seed_batch)
                 rates[mode].append(args.seeds * args.steps / (time.perf_counter() - t0))
                 print(mode, f"{rates[mode][-1]:.1f} total steps/s", flush=True)
     print(json.dumps({m: statistics.median(v) for m, v in rates.items()}))

@@ -73,7 +73,7 @@ class Bare:
 
 
 class Ours:
-    """The full training loop (``Trainer._collect``), built once: warm-up and compile happen in ``__init__``."""
+    """The full training loop (``Collector.learn``), built once: warm-up and compile happen in ``__init__``."""
 
     def __init__(self, algo: str, tmp: str, variant: str = "reference", matmul_dtype: str = "float32") -> None:
         algo_config = (SACConfig(matmul_dtype=matmul_dtype) if algo == "sac"
@@ -81,12 +81,12 @@ class Ours:
         self.trainer = Trainer(TrainConfig(env_id="HalfCheetah-v5", algo=algo, algo_config=algo_config,
                                            epochs=1, epoch_length=1000, warmup_steps=1000, eval_episodes=0,
                                            checkpoint_every=10, results=tmp))
-        self.trainer._collect(1000, learn=False)  # the warm-up
+        self.trainer.collector.warmup(1000)  # the warm-up
         self(200)  # compile
 
     def __call__(self, steps: int) -> float:
         t0 = time.perf_counter()
-        self.trainer._collect(steps, learn=True)
+        self.trainer.collector.learn(steps, self.trainer.seed_batch)
         return steps / (time.perf_counter() - t0)
 
 

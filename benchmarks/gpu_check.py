@@ -6,7 +6,7 @@ On a machine with a CUDA GPU and ``pip install -e '.[cuda]'``::
 
 It prints and writes, on the default JAX device:
 
-* env-steps/s of the training loop (``Trainer._collect``: envs on the host, one vmapped learning call per
+* env-steps/s of the training loop (``Collector.learn``: envs on the host, one vmapped learning call per
   env step) for 1, 8 and 32 seeds in one process (``seed_batching="vmap"``), each after its compile;
 * the share of a step spent in physics (the envs stepped alone) and in the learner (the vmapped call
   alone on a fixed batch), for each seed count;
@@ -47,13 +47,13 @@ def loop_speed(n_seeds: int, steps: int) -> dict[str, float]:
     trainer = Trainer(TrainConfig(env_id=ENV, algo="sac", seeds=tuple(range(1, n_seeds + 1)), epochs=1,
                                   epoch_length=steps, warmup_steps=1000, eval_episodes=0, checkpoint_every=10,
                                   results=tmp, seed_batching="vmap"))
-    trainer._collect(1000, learn=False)
-    trainer._collect(100, learn=True)  # compile
+    trainer.collector.warmup(1000)
+    trainer.collector.learn(100, trainer.seed_batch)  # compile
     start = time.perf_counter()
-    trainer._collect(steps, learn=True)
+    trainer.collector.learn(steps, trainer.seed_batch)
     loop = (time.perf_counter() - start) / steps
     start = time.perf_counter()
-    trainer._collect(steps, learn=False)  # the envs (and the buffer) alone
+    trainer.collector.warmup(steps)  # the envs (and the buffer) alone
     physics = (time.perf_counter() - start) / steps
     batch = trainer.buffer.sample(trainer.rngs, trainer.config.batch_size)
     obs = np.zeros((n_seeds, trainer.spec.obs_dim), np.float32)

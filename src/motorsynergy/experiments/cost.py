@@ -167,11 +167,11 @@ def measure_speed(job: Job, steps: int = 300) -> dict[str, float]:
                                     save_buffer=False)
         started = time.process_time()
         trainer = Trainer(train)
-        trainer._collect(300, learn=False)  # the warm-up (uniform random actions)
-        trainer._collect(50, learn=True)  # the compile
+        trainer.collector.warmup(300)  # the warm-up (uniform random actions)
+        trainer.collector.learn(50, trainer.seed_batch)  # the compile
         startup = time.process_time() - started
         started = time.process_time()
-        trainer._collect(steps, learn=True)
+        trainer.collector.learn(steps, trainer.seed_batch)
         train_rate = steps / max(time.process_time() - started, 1e-9)
         eval_rate = _rollout_rate(trainer, 1, steps // 3)
         collect_rate = _rollout_rate(trainer, int(job.config.collect.n_episodes), steps // 3)

@@ -147,6 +147,11 @@ class TrainConfig:
     """Env steps (= gradient steps) per epoch; also the longest training episode (reference max_path_length)."""
     batch_size: int = 256
     """Transitions per gradient step, drawn uniformly with replacement from the buffer."""
+    updates_per_call: int = 1
+    """K: env steps taken with one policy, then their K updates in one scanned learner call. 1 is the papers'
+    algorithm (one update after each env step, the next action from the updated policy); K > 1 is a declared
+    deviation that saves per-call overhead on small networks and accelerators (recorded in run.json; its effect
+    on learning is measured in docs/benchmarks.md)."""
     buffer_size: int = 1_000_000
     """Replay capacity (FIFO ring)."""
     warmup_steps: int | None = None
@@ -187,6 +192,7 @@ class TrainConfig:
             epochs=self.epochs,
             epoch_length=self.epoch_length,
             batch_size=self.batch_size,
+            updates_per_call=self.updates_per_call,
             buffer_size=self.buffer_size,
             checkpoint_every=self.checkpoint_every,
         )

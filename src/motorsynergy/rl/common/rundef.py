@@ -21,7 +21,8 @@ from typing import Any
 
 from motorsynergy.errors import MotorsynergyError
 
-__all__ = ["DEFINITION_KEYS", "FIXED_KEYS", "apply_overrides", "check_env_kwargs", "definition_changes",
+__all__ = ["DEFINITION_KEYS", "FIXED_KEYS", "apply_overrides", "check_env_kwargs", "check_resume",
+           "definition_changes",
            "flatten", "format_changes"]
 
 #: Checkpoint-meta sections that define a run (compared on resume).
@@ -32,7 +33,9 @@ FIXED_KEYS = ("algo", "env_id", "obs_dim", "act_dim", "algo_config.hidden", "tra
 #: ``train.warmup_steps`` (the one used; older checkpoints stored the algorithm default beside it).
 IGNORED_KEYS = frozenset({"algo_config.warmup_steps"})
 #: TrainConfig fields an override may change mid-run (stored under ``train.`` in a checkpoint).
-_TRAIN_FIELDS = ("batch_size", "epoch_length", "eval_episodes", "warmup_steps")
+_TRAIN_FIELDS = ("batch_size", "epoch_length", "eval_episodes", "warmup_steps", "updates_per_call")
+#: The value a definition key had before it was recorded (checkpoints written before the key existed).
+_RECORDED_SINCE = {"train.updates_per_call": 1}
 #: ``lr`` sets every optimiser's learning rate present in the algorithm's config.
 _LR_FIELDS = ("actor_lr", "critic_lr", "alpha_lr")
 _UNSET = "(unset)"
@@ -50,8 +53,8 @@ def flatten(value: Any, prefix: str = "") -> dict[str, Any]:
 
 def definition_changes(old: Mapping[str, Any], new: Mapping[str, Any]) -> dict[str, tuple[Any, Any]]:
     """``{dotted key: (old, new)}`` for every key of :data:`DEFINITION_KEYS` whose value differs."""
-    a = flatten({k: old.get(k) for k in DEFINITION_KEYS if k in old})
-    b = flatten({k: new.get(k) for k in DEFINITION_KEYS if k in new})
+    a = {**_RECORDED_SINCE, **flatten({k: old.get(k) for k in DEFINITION_KEYS if k in old})}
+    b = {**_RECORDED_SINCE, **flatten({k: new.get(k) for k in DEFINITION_KEYS if k in new})}
     changes = {}
     for key in sorted(set(a) | set(b)):
         if key in IGNORED_KEYS:
@@ -60,6 +63,25 @@ def definition_changes(old: Mapping[str, Any], new: Mapping[str, Any]) -> dict[s
         if x != y:
             changes[key] = (x, y)
     return changes
+
+
+def check_resume(old_meta: Mapping[str, Any], new_meta: Mapping[str, Any], overrides: Iterable[str],
+                 where: str) -> dict[str, dict[str, Any]]:
+    """Refuse a resume that changes the run's definition, except the keys named in ``overrides``.
+
+    Returns the allowed changes as ``{key: {"from": old, "to": new}}`` (recorded in run.json history).
+    """
+    changes = definition_changes(old_meta, new_meta)
+    allowed = set(overrides)
+    refused = {k: v for k, v in changes.items() if k not in allowed}
+    if refused:
+        raise MotorsynergyError(
+            f"resuming would change what this run is: {format_changes(refused)}",
+            where=where,
+            fix="resume with the options the run was started with; to change a value mid-run on purpose, "
+            "add --override KEY=VALUE (e.g. --override lr=1e-4; recorded in run.json), or start a new "
+            "--experiment")
+    return {k: {"from": v[0], "to": v[1]} for k, v in changes.items()}
 
 
 def format_changes(changes: Mapping[str, tuple[Any, Any]]) -> str:
@@ -79,7 +101,7 @@ def apply_overrides(config: Any, items: Iterable[str]) -> Any:
 
     Keys: ``lr`` (every learning rate of the algorithm), a field of the algorithm's config
     (``actor_lr``, ``gamma``, ``tau``, ...; not ``hidden``), ``env_kwargs.<name>``, or one of
-    ``batch_size``, ``epoch_length``, ``eval_episodes``, ``warmup_steps``. VALUE is JSON
+    ``batch_size``, ``epoch_length``, ``eval_episodes``, ``warmup_steps``, ``updates_per_call``. VALUE is JSON
     (``1e-4``, ``true``, ``"text"``) or a bare string.
     """
     from motorsynergy.rl.registry import get_algorithm

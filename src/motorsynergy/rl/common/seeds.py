@@ -37,6 +37,9 @@ StepOne = Callable[[Any, Batch, jax.Array], tuple[Any, dict, jax.Array]]
 ActOne = Callable[[Any, jax.Array], tuple[Any, jax.Array]]
 #: ``eval_one(state, obs) -> actions``: deterministic actions of a batch of observations.
 EvalOne = Callable[[Any, jax.Array], jax.Array]
+#: ``step_many_one(state, batches, obs) -> (state, metrics, action)``: K scanned updates (batches with a
+#: leading K axis, metrics K long), then the next exploration action.
+StepManyOne = Callable[[Any, Batch, jax.Array], tuple[Any, dict, jax.Array]]
 
 
 class SeedBatch:
@@ -45,12 +48,20 @@ class SeedBatch:
     Attributes ``step_fn``, ``act_fn`` and ``eval_fn`` are the jitted functions (vmapped or per seed).
     """
 
-    def __init__(self, n_seeds: int, step_one: StepOne, act_one: ActOne, eval_one: EvalOne) -> None:
+    def __init__(self, n_seeds: int, step_one: StepOne, act_one: ActOne, eval_one: EvalOne,
+                 step_many_one: StepManyOne | None = None) -> None:
         self.n_seeds = int(n_seeds)
         self.step_fn, self.act_fn, self.eval_fn = self._jit(step_one, act_one, eval_one)
+        self.step_many_fn = self._jit_many(step_many_one) if step_many_one is not None else None
         self.state: Any = None
         #: ``[step][name] -> array`` stacked to ``{name: (steps, ...)}`` on the device, in one call
         self._stack = jax.jit(lambda steps: {name: jnp.stack([m[name] for m in steps]) for name in steps[0]})
+        #: ``[call][name] -> (K, ...)`` joined to ``{name: (calls * K, ...)}`` (K updates per call)
+        self._concat = jax.jit(lambda calls: {name: jnp.concatenate([m[name] for m in calls])
+                                              for name in calls[0]})
+
+    def _jit_many(self, step_many_one: StepManyOne) -> Any:
+        raise NotImplementedError
 
     def _jit(self, step_one: StepOne, act_one: ActOne, eval_one: EvalOne) -> tuple[Any, Any, Any]:
         raise NotImplementedError
@@ -75,8 +86,15 @@ class SeedBatch:
         """One update per seed on its batch, then its next exploration action: (metrics, actions)."""
         raise NotImplementedError
 
-    def stack_metrics(self, per_step: list[Any], names: Sequence[str]) -> dict[str, np.ndarray]:
-        """``{name: (n_steps, n_seeds)}`` from the per-step metrics of :meth:`learn`."""
+    def learn_many(self, batches: Batch, obs: np.ndarray) -> tuple[Any, np.ndarray]:
+        """K updates per seed in one call (``batches``: ``(n_seeds, K, batch, ...)``), then the next
+        exploration actions: (metrics with a leading K axis, actions)."""
+        raise NotImplementedError
+
+    def stack_metrics(self, per_step: list[Any], names: Sequence[str],
+                      blocks: bool = False) -> dict[str, np.ndarray]:
+        """``{name: (n_steps, n_seeds)}`` from the metrics of :meth:`learn` (one entry per step) or, with
+        ``blocks``, of :meth:`learn_many` (one K-long entry per call)."""
         raise NotImplementedError
 
     def eval_actions(self, obs: np.ndarray) -> np.ndarray:
@@ -90,6 +108,15 @@ class VmappedSeeds(SeedBatch):
     def _jit(self, step_one: StepOne, act_one: ActOne, eval_one: EvalOne) -> tuple[Any, Any, Any]:
         return (jax.jit(jax.vmap(step_one), donate_argnums=0), jax.jit(jax.vmap(act_one), donate_argnums=0),
                 jax.jit(jax.vmap(eval_one)))  # fmt: skip
+
+    def _jit_many(self, step_many_one: StepManyOne) -> Any:
+        many = jax.vmap(step_many_one)
+
+        def step_many(state: Any, batches: Batch, obs: jax.Array) -> tuple[Any, dict, jax.Array]:
+            state, metrics, action = many(state, batches, obs)
+            return state, jax.tree.map(lambda m: m.T, metrics), action  # (K, n_seeds), as stack_metrics joins
+
+        return jax.jit(step_many, donate_argnums=0)
 
     def set_states(self, states: Sequence[Any]) -> None:
         self.state = jax.tree.map(lambda *xs: jnp.stack(xs), *states)
@@ -106,10 +133,15 @@ class VmappedSeeds(SeedBatch):
         self.state, metrics, action = self.step_fn(self.state, batch, obs)
         return metrics, np.asarray(action)
 
-    def stack_metrics(self, per_step: list[Any], names: Sequence[str]) -> dict[str, np.ndarray]:
+    def learn_many(self, batches: Batch, obs: np.ndarray) -> tuple[Any, np.ndarray]:
+        self.state, metrics, action = self.step_many_fn(self.state, batches, obs)
+        return metrics, np.asarray(action)
+
+    def stack_metrics(self, per_step: list[Any], names: Sequence[str],
+                      blocks: bool = False) -> dict[str, np.ndarray]:
         if not per_step:
             return {name: np.zeros((0, self.n_seeds), np.float32) for name in names}
-        host = jax.device_get(self._stack(per_step))  # (steps, n_seeds) each
+        host = jax.device_get((self._concat if blocks else self._stack)(per_step))  # (steps, n_seeds) each
         return {name: np.asarray(host[name]) for name in names}
 
     def eval_actions(self, obs: np.ndarray) -> np.ndarray:
@@ -121,6 +153,9 @@ class LoopedSeeds(SeedBatch):
 
     def _jit(self, step_one: StepOne, act_one: ActOne, eval_one: EvalOne) -> tuple[Any, Any, Any]:
         return jax.jit(step_one, donate_argnums=0), jax.jit(act_one, donate_argnums=0), jax.jit(eval_one)
+
+    def _jit_many(self, step_many_one: StepManyOne) -> Any:
+        return jax.jit(step_many_one, donate_argnums=0)
 
     def set_states(self, states: Sequence[Any]) -> None:
         self.state = [jax.tree.map(lambda x: jnp.array(x, copy=True), st) for st in states]
@@ -138,10 +173,17 @@ class LoopedSeeds(SeedBatch):
         self.state = [o[0] for o in out]
         return [o[1] for o in out], np.stack([np.asarray(o[2]) for o in out])
 
-    def stack_metrics(self, per_step: list[Any], names: Sequence[str]) -> dict[str, np.ndarray]:
+    def learn_many(self, batches: Batch, obs: np.ndarray) -> tuple[Any, np.ndarray]:
+        out = [self.step_many_fn(st, Batch(*(x[k] for x in batches)), obs[k]) for k, st in enumerate(self.state)]
+        self.state = [o[0] for o in out]
+        return [o[1] for o in out], np.stack([np.asarray(o[2]) for o in out])
+
+    def stack_metrics(self, per_step: list[Any], names: Sequence[str],
+                      blocks: bool = False) -> dict[str, np.ndarray]:
         if not per_step:
             return {name: np.zeros((0, self.n_seeds), np.float32) for name in names}
-        per_seed = [jax.device_get(self._stack([m[k] for m in per_step])) for k in range(self.n_seeds)]
+        join = self._concat if blocks else self._stack
+        per_seed = [jax.device_get(join([m[k] for m in per_step])) for k in range(self.n_seeds)]
         return {name: np.stack([np.asarray(p[name]) for p in per_seed], axis=1) for name in names}
 
     def eval_actions(self, obs: np.ndarray) -> np.ndarray:
