@@ -153,7 +153,8 @@ def _with_r(p: np.ndarray, r: float) -> np.ndarray:
 
 def _fake_run(folder: Path, sa, p, *, speed=5.0, energy=100.0, env_id="HalfCheetah-Energy0-v0") -> None:
     folder.mkdir(parents=True, exist_ok=True)
-    (folder / "run.json").write_text(json.dumps({"env_id": env_id, "algo": "sac", "seed": 1,
+    seed = int(folder.name.removeprefix("seed-"))
+    (folder / "run.json").write_text(json.dumps({"env_id": env_id, "algo": folder.parent.name, "seed": seed,
                                                  "status": "complete", "config": {"epoch_length": 1000}}))
     n = len(sa)
     rows = []
@@ -303,3 +304,22 @@ def test_a_seed_folder_linked_to_another_counts_once(tmp_path):
     run.symlink_to(run.parent / "seed-1", target_is_directory=True)
     rise = _by_claim(evaluate_claims(plan, "s", tmp_path))["rise"]
     assert len(rise.sides[0]) == 5 and "also linked as seed 2, counted once" in rise.sides[0][0].note
+
+
+def test_an_edited_plan_summarises_and_reports_exactly_its_runs(tmp_path):
+    """Seeds 1-6 were run, then the plan was edited to seeds [1, 2, 3]: the tables hold 3 seeds per run."""
+    import csv
+
+    from motorsynergy.experiments.reproduce import finish_plan
+
+    _planted(tmp_path, lambda seed: 0.8)
+    (tmp_path / "plan.toml").write_text(PLAN.replace("seeds = [1, 2, 3, 4, 5, 6]", "seeds = [1, 2, 3]"))
+    plan = load_plan(tmp_path / "plan.toml")
+    experiment = tmp_path / plan.experiment("s")
+    finish_plan(plan, "s", tmp_path)
+    with open(experiment / "summary" / "HalfCheetah-Energy0-v0" / "process_all_surface.csv", newline="") as f:
+        rows = list(csv.DictReader(f))
+    assert len(rows) == 6  # runs A and B, 3 seeds each (12 folders exist)
+    page = (experiment / "report.html").read_text()
+    assert "9 run folder(s)" in page and "not in the plan" in page and "seed-4" in page
+    assert _by_claim(evaluate_claims(plan, "s", tmp_path))["rise"].sides[0].__len__() == 3

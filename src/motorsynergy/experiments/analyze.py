@@ -25,7 +25,7 @@ import math
 import os
 import time
 import warnings
-from collections.abc import Callable, Iterator, Mapping
+from collections.abc import Callable, Iterator, Mapping, Sequence
 from pathlib import Path
 from typing import Any
 
@@ -174,13 +174,23 @@ def analyze_run_stage(
         )
 
 
-def summarize_stage(experiment: str | os.PathLike[str], *, progress: Progress | None = None) -> tuple[Any, bool]:
-    """Summarise every analysed run of ``experiment`` unless the summary is current; return ``(paths, redone)``."""
+def summarize_stage(experiment: str | os.PathLike[str], *, progress: Progress | None = None,
+                    runs: Sequence[Path] | None = None) -> tuple[Any, bool]:
+    """Summarise every analysed run of ``experiment`` unless the summary is current; return ``(paths, redone)``.
+
+    ``runs``: only these run folders (a plan's at its scale); other folders are named in a note and left out.
+    """
     from motorsynergy.synergy import summarize_experiment
+    from motorsynergy.synergy.analysis import find_runs
+    from motorsynergy.synergy.summary import select_runs
 
     experiment = Path(experiment)
     progress = progress or Progress()
-    tables = sorted(experiment.rglob("synergy.csv"))
+    if runs is None:
+        tables = sorted(experiment.rglob("synergy.csv"))
+    else:
+        kept, _ = select_runs(find_runs(experiment), runs)
+        tables = sorted(r / "synergy.csv" for r in kept if (r / "synergy.csv").is_file())
     if not tables:
         raise MotorsynergyError(
             "no synergy.csv under this experiment", where=str(experiment), fix="analyse its runs first"
@@ -198,7 +208,8 @@ def summarize_stage(experiment: str | os.PathLike[str], *, progress: Progress | 
         tracker = progress.stage("summarize", experiment.name, 1, f"{len(tables)} runs")
         return _make_unless_current(
             manifest, tracker, "summary", out, wanted, "summarising",
-            lambda: _summarize_with_notes(summarize_experiment, experiment, progress), side_outputs,
+            lambda: _summarize_with_notes(lambda e: summarize_experiment(e, runs=runs), experiment, progress),
+            side_outputs,
             runs=len(tables),
         )
 

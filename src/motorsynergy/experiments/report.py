@@ -9,7 +9,7 @@ re-analysis or a new video redoes it. The page is made by :func:`motorsynergy.re
 from __future__ import annotations
 
 import os
-from collections.abc import Mapping
+from collections.abc import Mapping, Sequence
 from pathlib import Path
 from typing import Any
 
@@ -36,14 +36,23 @@ def env_joint_names(env_id: str, env_kwargs: Mapping[str, Any] | None = None) ->
         return None
 
 
-def report_stage(experiment: str | os.PathLike[str], *, progress: Progress | None = None) -> tuple[Path, bool]:
-    """Write ``<experiment>/report.html`` unless it is current; print its path; return ``(path, redone)``."""
+def report_stage(experiment: str | os.PathLike[str], *, progress: Progress | None = None,
+                 runs: Sequence[Path] | None = None) -> tuple[Path, bool]:
+    """Write ``<experiment>/report.html`` unless it is current; print its path; return ``(path, redone)``.
+
+    ``runs``: only these run folders (a plan's at its scale); the others are named on the page and left out.
+    """
     from motorsynergy import __version__
     from motorsynergy.report import write_report
 
     experiment = Path(experiment)
     progress = progress or Progress()
     files = sorted(p for name in _INPUTS for p in experiment.glob(f"*/*/seed-*/{name}"))
+    if runs is not None:  # the plan's runs only; the set of runs is part of the fingerprint
+        from motorsynergy.synergy.summary import select_runs
+
+        kept = {r.resolve() for r in select_runs(sorted({p.parent for p in files}), runs)[0]}
+        files = [p for p in files if p.parent.resolve() in kept]
     files += [experiment / "summary.csv"] if (experiment / "summary.csv").is_file() else []
     videos = sorted(experiment.glob("*/*/seed-*/videos/*"))
     # rollouts (the components and similarity figures read them) by name and size: a recollection redoes the page
@@ -63,7 +72,7 @@ def report_stage(experiment: str | os.PathLike[str], *, progress: Progress | Non
         out,
         wanted,
         "writing",
-        lambda: write_report(experiment, joint_names=env_joint_names).path,
+        lambda: write_report(experiment, joint_names=env_joint_names, runs=runs).path,
         lambda: sorted(p for p in (experiment / "figures").glob("*") if p.is_file()),
     )
     progress.emit_line("report", experiment.name, f"open {out}")

@@ -314,6 +314,7 @@ def write_report(
     formats: Sequence[str] = ("svg",),
     kinds: Sequence[str] | None = None,
     joint_names: Callable[[str, Any], Sequence[str] | None] | None = None,
+    runs: Sequence[str | os.PathLike[str]] | None = None,
 ) -> ReportResult:
     """Write ``<experiment>/report.html`` (or ``out``) and ``figures/``; return what is on the page.
 
@@ -322,7 +323,8 @@ def write_report(
     ``kinds``: draw only these figure kinds (default: all). ``joint_names(env_id, env_kwargs)``
     gives the joint labels of one-run figures (default ``joint 1..D``). Never fails on incomplete data: what
     cannot be drawn is listed under "What is missing" with the command that makes it. Raises only
-    when the folder does not exist or an argument is wrong.
+    when the folder does not exist or an argument is wrong. ``runs``: only these run folders (a plan's);
+    any other run folder found is named under "What is missing" and left out.
     """
     started = time.perf_counter()
     root = Path(experiment_dir)
@@ -342,8 +344,13 @@ def write_report(
     wanted = set(kinds) if kinds is not None else {k.name for k in KINDS}
     page = _Page(out_path.parent, out_path.parent / "figures", formats)
     page.result.path = out_path
+    from motorsynergy.synergy.summary import left_out_note, select_runs
+
+    folders, extra = select_runs(find_run_dirs(root), [Path(r) for r in runs] if runs is not None else None)
+    if extra:
+        page.missing(left_out_note(extra, root))
     runs = []
-    for folder in find_run_dirs(root):
+    for folder in folders:
         try:
             runs.append(Run.load(folder))
         except MotorsynergyError as exc:  # a corrupt run.json: say so, report the others

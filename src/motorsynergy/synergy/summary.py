@@ -227,7 +227,28 @@ def _algo_label(algo: str) -> str:
     return algo.upper() if algo.lower() in ("sac", "td3") else algo
 
 
-def summarize_experiment(experiment_dir: str | os.PathLike[str], *, no_div: bool = False) -> Path:
+def select_runs(found: Sequence[Path], only: Sequence[Path] | None) -> tuple[list[Path], list[Path]]:
+    """``(kept, left out)``: the run folders of ``found`` that are in ``only`` (all of them when ``None``).
+
+    Folders are compared by their real path, so a symlinked results root still matches.
+    """
+    if only is None:
+        return list(found), []
+    wanted = {Path(p).resolve() for p in only}
+    kept = [p for p in found if p.resolve() in wanted]
+    return kept, [p for p in found if p.resolve() not in wanted]
+
+
+def left_out_note(extra: Sequence[Path], root: Path) -> str:
+    """The note naming run folders of an experiment that its plan does not hold."""
+    names = ", ".join(p.relative_to(root).as_posix() if p.is_relative_to(root) else str(p) for p in extra[:6])
+    more = f" and {len(extra) - 6} more" if len(extra) > 6 else ""
+    return (f"{len(extra)} run folder(s) under {root} are not in the plan at this scale and are left out: "
+            f"{names}{more} (an edited plan? delete them, or put their seeds back in the plan)")
+
+
+def summarize_experiment(experiment_dir: str | os.PathLike[str], *, no_div: bool = False,
+                         runs: Sequence[Path] | None = None) -> Path:
     """Write the per-run and across-run summaries of every analysed run of an experiment.
 
     Files (``_no_div`` variants with ``no_div=True``), per env id ``<experiment>/summary/<env-id>/``:
@@ -237,9 +258,13 @@ def summarize_experiment(experiment_dir: str | os.PathLike[str], *, no_div: bool
     ``<experiment>/summary.csv`` (:data:`SUMMARY_COLUMNS`: one row per env id and algorithm that
     was run) and the tidy ``<experiment>/summary_long.csv`` (env_id, algorithm, trial, level,
     metric, value; the same rows and names). Returns the path of ``summary.csv``.
+
+    ``runs``: summarise only these run folders (a plan's); other folders found are named in a warning.
     """
     root = Path(experiment_dir)
-    runs = find_runs(root)
+    runs, extra = select_runs(find_runs(root), runs)
+    if extra:
+        warnings.warn(left_out_note(extra, root), stacklevel=2)
     by_env: dict[str, dict[str, list[dict[str, object]]]] = defaultdict(lambda: defaultdict(list))
     for run in runs:
         table_path = synergy_csv_path(run, no_div=no_div)

@@ -17,11 +17,14 @@ __all__ = ["format_value", "read_csv", "write_csv"]
 
 
 def format_value(value: Any) -> str:
-    """``repr`` for floats (shortest round-trip form, ``nan``/``inf`` spelled out), ``str`` otherwise."""
+    """``repr`` for floats (shortest round-trip form, ``nan``/``inf`` spelled out), ``str`` otherwise.
+
+    ``np.float64`` is a ``float`` whose repr is ``np.float64(0.5)`` under numpy 2: it is written as ``0.5``.
+    """
     if isinstance(value, float):
         if math.isnan(value):
             return "nan"
-        return repr(value)
+        return repr(float(value))
     if hasattr(value, "item"):  # numpy scalar
         return format_value(value.item())
     return str(value)
