@@ -6,6 +6,7 @@ from __future__ import annotations
 
 import collections
 import csv
+import json
 import os
 import pickle
 from pathlib import Path
@@ -451,3 +452,28 @@ def test_numpy1_protocol3_pickles_are_read(tmp_path):
             assert got.item() == reward and isinstance(got.item()["ori-return-average"], np.float64)
         else:
             assert [np.asarray(e).shape for e in got] == [(3, 2), (2, 2)]
+
+
+def test_force_reimport_removes_only_what_an_import_wrote(tmp_path):
+    root, _ = write_reference_dataset(tmp_path)
+    runs = import_legacy(root, tmp_path / "results")
+    run = runs[0]
+    (run / "my-notes.txt").write_text("the user's own file")
+    before = sorted(p.name for p in (run / "rollouts").iterdir())
+    with pytest.raises(MotorsynergyError, match="already exist"):
+        import_legacy(root, tmp_path / "results")
+    again = import_legacy(root, tmp_path / "results", force=True)
+    assert again == runs
+    assert (run / "my-notes.txt").read_text() == "the user's own file"  # --force used to delete it
+    assert sorted(p.name for p in (run / "rollouts").iterdir()) == before
+    assert read_json(run / "run.json")["status"] == "imported"
+
+
+def test_force_refuses_a_folder_the_import_did_not_write(tmp_path):
+    root, _ = write_reference_dataset(tmp_path)
+    run = import_legacy(root, tmp_path / "results")[0]
+    record = read_json(run / "run.json")
+    (run / "run.json").write_text(json.dumps({**record, "status": "complete"}))  # a trained run now
+    with pytest.raises(MotorsynergyError, match="not written by import-legacy"):
+        import_legacy(root, tmp_path / "results", force=True)
+    assert read_json(run / "run.json")["status"] == "complete"

@@ -31,7 +31,7 @@ import numpy as np
 
 from motorsynergy import __version__
 from motorsynergy.errors import MotorsynergyError
-from motorsynergy.fileio import atomic_directory, atomic_write_json
+from motorsynergy.fileio import atomic_directory, atomic_write_json, read_json
 from motorsynergy.rundata import Rollouts, rollout_path, run_dir, save_rollouts
 from motorsynergy.synergy.safe_npy import read_npy
 
@@ -297,6 +297,23 @@ def _scan(root: Path) -> dict[tuple[str, str], list[LegacyName]]:
     return {key: sorted(names, key=lambda n: n.checkpoint) for key, names in sorted(runs.items())}
 
 
+def _earlier_import(run: Path) -> list[int]:
+    """The checkpoints an earlier ``import-legacy`` wrote into ``run``; refuse a folder it did not write."""
+    record = run / "run.json"
+    try:
+        meta = read_json(record) if record.is_file() else {}
+    except MotorsynergyError:
+        meta = {}
+    checkpoints = meta.get("checkpoints") if isinstance(meta, dict) else None
+    if not isinstance(meta, dict) or meta.get("status") != "imported" or not isinstance(checkpoints, list) \
+            or not all(isinstance(c, int) and not isinstance(c, bool) for c in checkpoints):
+        raise MotorsynergyError(
+            "this folder was not written by import-legacy (its run.json does not say status 'imported'), "
+            "so --force will not replace it",
+            where=str(run), fix="import into another --experiment, or move the folder away yourself")
+    return [int(c) for c in checkpoints]
+
+
 def import_legacy(
     folder: str | os.PathLike[str],
     results: str | os.PathLike[str],
@@ -307,8 +324,11 @@ def import_legacy(
     """Convert the reference ``trajectory_npy`` data into motorsynergy run folders.
 
     Returns the run folders written. Every file is read and checked first; nothing is written if any
-    file is bad. A run folder that already exists is refused unless ``force`` (``--force``), which
-    replaces it atomically.
+    file is bad. A run folder that already exists is refused unless ``force`` (``--force``), and even
+    then only a folder that an earlier import wrote (``run.json`` status ``imported``) is updated: its
+    rollout files and ``run.json`` are rewritten (each atomically), the rollouts of the earlier import's
+    checkpoints that this import lacks are removed, and every other file in it (a user's notes, the
+    analysis tables) is left alone.
     """
     root = find_trajectory_folder(folder)
     runs = _scan(root)
@@ -320,6 +340,7 @@ def import_legacy(
             where=str(Path(results) / experiment),
             fix="pass --force to replace them, or import into another --experiment",
         )
+    earlier = {p: _earlier_import(p) for p in existing}
     for names in runs.values():  # pass 1: read and check everything, write nothing
         dims = set()
         for n in names:
@@ -332,29 +353,33 @@ def import_legacy(
                 fix="the files of one run must come from one agent",
             )
     written = []
-    for names in runs.values():  # pass 2: write each run folder atomically
+    for names in runs.values():  # pass 2: write each run folder (a new one atomically as a whole)
         first = names[0]
         target = run_dir(results, experiment, first.env_id, first.algo, first.trial)
-        with atomic_directory(target) as tmp:
+        record = {
+            "env_id": first.env_id,
+            "env_kwargs": {},
+            "algo": first.algo,
+            "seed": first.trial,
+            "analysis_agent": first.abrv,
+            "status": "imported",
+            "legacy_name": first.trial_name,
+            "legacy_source": str(root),
+            "checkpoints": [n.checkpoint for n in names],
+            "motorsynergy_version": __version__,
+        }
+        if target in earlier:
             for n in names:
-                save_rollouts(
-                    rollout_path(tmp, n.checkpoint),
-                    read_legacy_checkpoint(root, f"{n.base}_C{n.checkpoint}_{n.trial}"),
-                )
-            atomic_write_json(
-                tmp / "run.json",
-                {
-                    "env_id": first.env_id,
-                    "env_kwargs": {},
-                    "algo": first.algo,
-                    "seed": first.trial,
-                    "analysis_agent": first.abrv,
-                    "status": "imported",
-                    "legacy_name": first.trial_name,
-                    "legacy_source": str(root),
-                    "checkpoints": [n.checkpoint for n in names],
-                    "motorsynergy_version": __version__,
-                },
-            )
+                save_rollouts(rollout_path(target, n.checkpoint),
+                              read_legacy_checkpoint(root, f"{n.base}_C{n.checkpoint}_{n.trial}"))
+            for epoch in sorted(set(earlier[target]) - set(record["checkpoints"])):
+                rollout_path(target, epoch).unlink(missing_ok=True)
+            atomic_write_json(target / "run.json", record)
+        else:
+            with atomic_directory(target) as tmp:
+                for n in names:
+                    save_rollouts(rollout_path(tmp, n.checkpoint),
+                                  read_legacy_checkpoint(root, f"{n.base}_C{n.checkpoint}_{n.trial}"))
+                atomic_write_json(tmp / "run.json", record)
         written.append(target)
     return written
