@@ -180,3 +180,40 @@ def test_synergy_refuses_strings_complex_values_and_lying_headers(tmp_path, caps
     for name, message in (("s", "holds strings"), ("c", "complex numbers"), ("big", "the header claims")):
         assert main(["synergy", str(tmp_path / f"{name}.npy"), "--type", "spatial"]) == 2
         assert message in capsys.readouterr().err
+
+
+@pytest.mark.parametrize("kind", ["spatial", "spatiotemporal"])
+def test_plot_draws_a_saved_synergy_file(tmp_path, capsys, kind):
+    import numpy as np
+
+    rng = np.random.default_rng(1)
+    data = np.abs(rng.normal(size=(4, 120, 3))) @ rng.uniform(size=(3, 6))
+    np.save(tmp_path / "emg.npy", data)
+    saved = tmp_path / "emg.npz"
+    assert main(["synergy", str(tmp_path / "emg.npy"), "--type", kind, "--save-synergies", str(saved),
+                 "--k", "2"]) == 0
+    out = tmp_path / "fig.png"
+    assert main(["plot", "synergies", str(saved), "-o", str(out), "--png-only"]) == 0
+    assert out.is_file() and out.stat().st_size > 10_000
+    capsys.readouterr()
+    assert main(["plot", "--list"]) == 0
+    assert "a saved synergy file" in capsys.readouterr().out
+
+
+def test_plot_of_a_synergy_file_needs_one_npz(tmp_path, capsys):
+    assert main(["plot", "synergies", str(tmp_path / "a.csv")]) != 0
+    assert "draws one synergy file" in capsys.readouterr().err
+
+
+def test_pca_synergies_are_drawn_with_their_largest_loading_positive():
+    import numpy as np
+
+    from motorsynergy.plots.synergy_file import oriented
+
+    rng = np.random.default_rng(0)
+    w, c = rng.normal(size=(3, 5)), rng.normal(size=(2, 10, 3))
+    w[1] = -np.abs(w[1])  # a synergy whose loadings are all negative
+    w2, c2 = oriented(w, c, "spatial")
+    big = np.abs(w2).argmax(axis=1)
+    assert (w2[np.arange(3), big] > 0).all()
+    np.testing.assert_allclose(c2 @ w2, c @ w)  # the reconstruction is unchanged

@@ -1,5 +1,6 @@
 """``motorsynergy plot KIND RESULTS… [-o FILE]``: one figure of the papers from motorsynergy's tables.
 
+``plot synergies FILE.npz`` draws a file saved by ``synergy --save-synergies`` (W, C, VAF by k).
 RESULTS are folders (an experiment, an env or algorithm folder, a run: every run below it, one group
 per env id), ``LABEL=FOLDER`` (all runs below FOLDER in one group called LABEL) or a ``.toml``/``.json``
 group file. Writes FILE (PNG) and its SVG beside it (or FILE.pdf/.svg and a PNG); ``plot --list``
@@ -20,12 +21,41 @@ _DESCRIPTION = (
 )
 
 
+#: The kind that draws a saved synergy file (``synergy --save-synergies``) rather than runs.
+SYNERGY_FILE_KIND = "synergies"
+_SYNERGY_FILE_LINE = "a saved synergy file (synergy --save-synergies F.npz): W per channel, C over time, VAF by k"
+
+
+def _plot_synergy_file(args: argparse.Namespace) -> int:
+    from pathlib import Path
+
+    from motorsynergy.errors import MotorsynergyError
+    from motorsynergy.plots import save_figure
+    from motorsynergy.plots.synergy_file import draw_synergy_file
+    from motorsynergy.synergy.tool import load_synergies
+
+    if len(args.results) != 1 or Path(args.results[0]).suffix != ".npz":
+        raise MotorsynergyError(f"{SYNERGY_FILE_KIND} draws one synergy file; got {args.results or 'none'}",
+                                where="RESULTS", fix="e.g. `motorsynergy synergy emg.csv --save-synergies "
+                                "emg.npz`, then `motorsynergy plot synergies emg.npz`")
+    path = Path(args.results[0])
+    fig = draw_synergy_file(load_synergies(path), channel_names=args.joint_names, title=path.name)
+    out = args.output or f"{path.with_suffix('')}.synergies.png"
+    for written in save_figure(fig, out, vector=None if args.png_only else "svg", dpi=args.dpi):
+        print(written)
+    return 0
+
+
 def _handler(args: argparse.Namespace) -> int:
     from motorsynergy.plots.kinds import get_kind, list_lines
 
     if args.list:
-        print("\n".join(list_lines()))
+        lines = list_lines()
+        width = max(len(line.split("  ")[0]) for line in lines)
+        print("\n".join([*lines, f"{SYNERGY_FILE_KIND:<{width}}  {_SYNERGY_FILE_LINE}"]))
         return 0
+    if args.kind == SYNERGY_FILE_KIND:
+        return _plot_synergy_file(args)
     from motorsynergy.errors import MotorsynergyError
 
     if not args.kind or not args.results:
@@ -98,7 +128,8 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     )
     parser.add_argument("--pure", action="store_true", help="pure performance PP, PPI instead of P, PI")
     parser.add_argument(
-        "--joint-names", nargs="+", default=None, metavar="NAME", help="joint labels of one-run figures"
+        "--joint-names", nargs="+", default=None, metavar="NAME",
+        help="joint labels of one-run figures (channel names of a synergy file)"
     )
     parser.add_argument(
         "--metrics", nargs="+", default=None, metavar="M",
