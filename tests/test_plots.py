@@ -123,16 +123,18 @@ def test_bars_match_the_summarize_stage(experiment, groups):
     fig = draw("synergy-bars", groups)
     axes = _main_axes(fig)
     assert [ax.get_ylabel() for ax in axes] == ["final area FSA", "development DSA", "range ASA"]
-    assert [t.get_text() for t in axes[0].get_xticklabels()] == ["VA4dof-Energy0-v0", "VA6dof-Energy0-v0"]
+    # wrapped after a hyphen, level under the bars (rotated labels overlapped their neighbours)
+    assert [t.get_text() for t in axes[0].get_xticklabels()] == ["VA4dof-\nEnergy0-v0", "VA6dof-\nEnergy0-v0"]
     bars = axes[0].patches
-    assert len(bars) == 4  # 2 groups x 2 algorithms (VA6dof has no TD3 runs: an empty bar)
+    assert len(bars) == 3  # 2 groups x 2 algorithms, but VA6dof has no TD3 runs: no bar (not a zero bar)
+    assert [t.get_text() for t in axes[0].texts] == ["n/a"]
+    assert fig.legends and [t.get_text() for t in fig.legends[0].get_texts()] == ["SAC", "TD3"]
     with open(experiment / "summary" / "VA4dof-Energy0-v0" / "final_summary.csv", newline="") as handle:
         rows = {r["Algorithms"]: r for r in csv.DictReader(handle)}
-    sac_va4, _, td3_va4, td3_va6 = bars  # order: SAC bars for each group, then TD3 bars
+    sac_va4, _, td3_va4 = bars  # order: SAC bars for each group, then TD3 bars
     assert sac_va4.get_height() == pytest.approx(float(rows["SAC"]["FSA mean"]), rel=1e-12)
     assert td3_va4.get_height() == pytest.approx(float(rows["TD3"]["FSA mean"]), rel=1e-12)
-    assert td3_va6.get_height() == 0.0
-    assert any("no finite value" in n for n in figure_notes(fig))
+    assert any("no finite value" in n and "n/a" in n for n in figure_notes(fig))
     perf = _main_axes(draw("performance-bars", groups))
     assert [ax.get_ylabel() for ax in perf] == ["final performance FP", "final FPI = FP/FE", "final energy FE"]
     assert perf[2].patches[0].get_height() == pytest.approx(float(rows["SAC"]["FE mean"]), rel=1e-12)
@@ -148,7 +150,10 @@ def test_asa_vs_p_and_swapped(groups):
     swapped = _main_axes(draw("p-vs-asa", groups))
     assert swapped[0].get_ylabel() == "final performance FP" and swapped[0].get_xlabel() == "range ASA"
     np.testing.assert_allclose(swapped[0].get_lines()[0].get_ydata(), x_sac)
-    assert [t.get_text() for t in axes[0].texts][:2] == ["VA4dof-Energy0-v0", "VA6dof-Energy0-v0"]
+    assert all(c.has_xerr and c.has_yerr for c in axes[0].containers)  # spread on both axes
+    # long group names: the points are numbered, the key is the figure's title
+    assert [t.get_text() for t in axes[0].texts][:2] == ["1", "2"]
+    assert fig._suptitle.get_text() == "1 = VA4dof-Energy0-v0   2 = VA6dof-Energy0-v0"
 
 
 def test_energy_and_returns_read_progress_csv(groups):
@@ -225,7 +230,7 @@ def test_groups_from_labels_and_group_files(experiment, tmp_path):
 
 def test_plot_cli(experiment, tmp_path, capsys):
     assert main(["plot", "--list"]) == 0
-    assert len(capsys.readouterr().out.strip().splitlines()) == len(KINDS)
+    assert len(capsys.readouterr().out.strip().splitlines()) == len(KINDS) + 1  # and `synergies` (a file)
     out = tmp_path / "lc.svg"
     assert main(["plot", "learning-curves", str(experiment), "-o", str(out)]) == 0
     assert out.is_file() and out.with_suffix(".png").is_file()
