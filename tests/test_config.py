@@ -223,13 +223,19 @@ def test_tensorboard_event_file_holds_the_rows(tmp_path):
     pytest.importorskip("tensorboardX", reason="the tracking extra (tensorboardX) is not installed")
     run = tmp_path / "exp" / "env" / "sac" / "seed-1"
     tracking = Tracking(["tensorboard"])
+    run.mkdir(parents=True)
+    (run / "progress.csv").write_text("epoch,env_steps\n1,1300\n2,1600\n")  # warm-up 1000, epochs of 300
     for epoch in (1, 2):
-        tracking.log_epoch(run, {"epoch": epoch, "train/sps": 10.0 * epoch, "eval/energy_mean": 0.25, "seed": 1})
-    tracking.log_synergy(run, [{"Checkpoint": "C2", "Surface Area": "0.5", "P": "nan"}])  # as in synergy.csv
+        tracking.log_epoch(run, {"epoch": epoch, "env_steps": 1000 + 300 * epoch, "train/sps": 10.0 * epoch,
+                                 "eval/energy_mean": 0.25, "seed": 1})
+    logged = tracking.log_synergy(run, [{"Checkpoint": "C2", "Surface Area": "0.5", "P": "nan"},  # as in the csv
+                                        {"Checkpoint": "C7", "Surface Area": "0.1"}])  # an epoch with no steps
     tracking.close()
+    assert logged == 1
     scalars = _read_events(run / "tensorboard")
-    assert scalars["train/sps"] == [(1, 10.0), (2, 20.0)] and scalars["eval/energy_mean"][0] == (1, 0.25)
-    assert scalars["synergy/Surface_Area"] == [(2, 0.5)] and "synergy/P" not in scalars  # NaN left out
+    # the step is the env steps (not the epoch), for training and synergy values alike
+    assert scalars["train/sps"] == [(1300, 10.0), (1600, 20.0)] and scalars["eval/energy_mean"][0] == (1300, 0.25)
+    assert scalars["synergy/Surface_Area"] == [(1600, 0.5)] and "synergy/P" not in scalars  # NaN left out
 
 
 def test_wandb_offline_writes_its_run_folder(tmp_path, monkeypatch):
@@ -239,7 +245,7 @@ def test_wandb_offline_writes_its_run_folder(tmp_path, monkeypatch):
     run = tmp_path / "exp" / "env" / "sac" / "seed-1"
     run.mkdir(parents=True)
     tracking = Tracking(["wandb"], config={"epochs": 2})
-    tracking.log_epoch(run, {"epoch": 1, "train/sps": 10.0, "eval/return_mean": 1.5})
+    tracking.log_epoch(run, {"epoch": 1, "env_steps": 1300, "train/sps": 10.0, "eval/return_mean": 1.5})
     tracking.close()
     runs = list((run / "wandb").glob("offline-run-*"))
     assert len(runs) == 1 and any(runs[0].glob("*.wandb"))
@@ -312,7 +318,8 @@ def test_family_name_with_joints_through_train_and_run_json_repeated_by_run(tmp_
     assert meta["analysis_agent"] == "HC2dof" and meta["env_kwargs"] == {"joints": ["bthigh", "fthigh"]}
     scalars = _read_events(run_a / "tensorboard")
     assert {"train/sps", "eval/ori_return_mean", "eval/energy_mean", "train/critic_loss"} <= set(scalars)
-    assert [s for s, _ in scalars["epoch"]] == [1, 2]
+    assert [v for _, v in scalars["epoch"]] == [1, 2]
+    assert [s for s, _ in scalars["epoch"]] == [v for _, v in scalars["env_steps"]]  # the step is env steps
 
     # run.json as the config of `run`: the same training (bit-equal), then collect and analyse
     assert main(["run", "--config", str(run_a / "run.json"), "--experiment", "b", "--episodes", "10",

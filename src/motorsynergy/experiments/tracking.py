@@ -17,8 +17,10 @@ What the backends receive:
 * after the analysis: each row of the run's ``synergy.csv`` as ``synergy/<column>`` (TensorBoard
   writes spaces as ``_``: ``synergy/Surface_Area``, and leaves NaN values out).
 
-The step of every value is the epoch (a checkpoint's synergy row sits at its epoch), so
-training curves and synergy curves share one axis.
+The step of every value is the number of env steps (warm-up included, as ``progress.csv``'s
+``env_steps``): a checkpoint's synergy row sits at the env steps of its epoch (read from the run's
+``progress.csv``), so training curves and synergy curves share one axis, and runs with different
+epoch lengths line up.
 
 * ``tensorboard`` writes ``<run>/tensorboard/events.out.tfevents.*`` with ``tensorboardX``
   (light, no PyTorch or TensorFlow): ``tensorboard --logdir results/<experiment>``.
@@ -147,20 +149,27 @@ class Tracking:
             self.backends.append(TensorBoardBackend() if name == "tensorboard" else WandbBackend(config))
 
     def log_epoch(self, run: str | os.PathLike[str], row: Mapping[str, Any]) -> None:
-        """One seed's ``progress.csv`` row (the numbers of it) at step ``row["epoch"]``."""
+        """One seed's ``progress.csv`` row (the numbers of it) at step ``row["env_steps"]``."""
         values = numeric_items({k: v for k, v in row.items() if k not in ("seed",)})
-        step = int(values.get("epoch", 0))
+        if "env_steps" not in values:
+            raise MotorsynergyError("a progress row without env_steps", where=str(run),
+                                    fix="log rows of progress.csv (they carry env_steps)")
+        step = int(values["env_steps"])
         for backend in self.backends:
             backend.log(Path(run), step, values)
 
     def log_synergy(self, run: str | os.PathLike[str], rows: Sequence[Mapping[str, Any]] | None = None) -> int:
-        """Each checkpoint's synergy row as ``synergy/<column>`` at its epoch; returns the rows logged.
+        """Each checkpoint's synergy row as ``synergy/<column>`` at the env steps of its epoch; returns the
+        rows logged.
 
-        ``rows`` default: the run's ``synergy.csv`` (no file: nothing is logged).
+        ``rows`` default: the run's ``synergy.csv`` (no file: nothing is logged). The env steps of each
+        epoch come from the run's ``progress.csv``; a row whose epoch it lacks is not logged (its step
+        would be a guess).
         """
         run = Path(run)
         if not self.backends:
             return 0
+        steps = env_steps_by_epoch(run)
         if rows is None:
             from motorsynergy.synergy.tables import read_csv
 
@@ -171,11 +180,11 @@ class Tracking:
         logged = 0
         for row in sorted(rows, key=lambda r: _epoch_of(r)):
             epoch = _epoch_of(row)
-            if epoch is None:
+            if epoch is None or epoch not in steps:
                 continue
             values = numeric_items({k: v for k, v in row.items() if k != "Checkpoint"}, "synergy/")
             for backend in self.backends:
-                backend.log(run, epoch, values)
+                backend.log(run, steps[epoch], values)
             logged += 1
         return logged
 
@@ -194,6 +203,23 @@ class Tracking:
     def close(self) -> None:
         for backend in self.backends:
             backend.close()
+
+
+def env_steps_by_epoch(run: Path) -> dict[int, int]:
+    """``{epoch: env_steps}`` from the run's ``progress.csv`` (empty when it has none)."""
+    import csv
+
+    path = run / "progress.csv"
+    if not path.is_file():
+        return {}
+    out = {}
+    with path.open(newline="", encoding="utf-8") as handle:
+        for row in csv.DictReader(handle):
+            try:
+                out[int(float(row["epoch"]))] = int(float(row["env_steps"]))
+            except (KeyError, TypeError, ValueError):
+                continue
+    return out
 
 
 def _epoch_of(row: Mapping[str, Any]) -> int | None:
