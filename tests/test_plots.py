@@ -183,6 +183,28 @@ def test_r2_curves_one_line_per_checkpoint_with_a_colour_bar(groups):
     assert first != last
 
 
+def test_r2_curves_without_data_say_so_in_the_panel(groups, tmp_path):
+    import shutil
+
+    from motorsynergy.plots.data import Run
+
+    source = groups[0].runs[0].path
+    shutil.copytree(source, tmp_path / "seed-1")
+    path = tmp_path / "seed-1" / "synergy_long.csv"
+    with open(path, newline="") as handle:
+        rows = list(csv.DictReader(handle))
+    for row in rows:
+        if row["metric"].startswith("spatial/"):
+            row["value"] = "nan"  # every spatial R² undefined (constant joints)
+    with open(path, "w", newline="") as handle:
+        writer = csv.DictWriter(handle, fieldnames=list(rows[0]))
+        writer.writeheader()
+        writer.writerows(rows)
+    main = _main_axes(draw("r2-curves", Run.load(tmp_path / "seed-1")))
+    assert not main[1].get_lines() and "no data" in main[1].texts[0].get_text()
+    assert main[0].get_lines() and not main[0].texts
+
+
 def test_component_figures_have_one_panel_per_joint_or_synergy(groups):
     run4, run6 = groups[0].runs[0], groups[1].runs[0]
     spatial = draw("spatial-components", run4)
@@ -305,3 +327,18 @@ def test_similarity_names_runs_without_rollouts(tmp_path, capsys):
         draw("similarity", groups_from([root]))
     assert main(["plot", "similarity", str(root), "-o", str(tmp_path / "s.png")]) == 2
     assert "motorsynergy collect" in capsys.readouterr().err
+
+
+def test_components_are_drawn_with_positive_activations_and_no_variance_marked():
+    from motorsynergy.plots.components import oriented_factors
+    from motorsynergy.synergy.analysis import analyze_array
+
+    rng = np.random.default_rng(2)
+    wave = np.sin(np.linspace(0, 6, 40))[:, None] * np.array([1.0, -0.5, 0.3])  # (steps, joints)
+    amplitude = -(1.0 + rng.uniform(size=(6, 1, 1)))  # every episode a negative multiple: rank 1
+    dec = analyze_array(amplitude * wave[None], "spatiotemporal")
+    w, c, share = oriented_factors(dec, 3)
+    assert c[:, 0].mean() > 0  # positive activations
+    np.testing.assert_allclose(c[:, :1] @ w[:1].reshape(1, -1),
+                               dec.activations[:, :1] @ dec.synergies[:1].reshape(1, -1), atol=1e-12)
+    assert share[0] == pytest.approx(1.0) and (share[1:] < 1e-9).all()  # the rest: no variance

@@ -11,12 +11,18 @@ instead of the one carried over from later checkpoints (the analysis runs final 
 
 Spatiotemporal W_k has shape (joints, window steps), unit norm over both; C is one amplitude per
 episode. Spatial W_k holds unit-norm joint loadings; C_k(t) its activation per sample.
+
+Signs: a PCA component and its activation are defined up to a common sign; the figures flip each so that
+the spatiotemporal amplitudes are positive on average and a spatial synergy's largest loading is positive
+(:func:`oriented_factors`). A component with no variance (the data had fewer independent directions) is
+marked as such instead of drawing its arbitrary loadings.
 """
 
 from __future__ import annotations
 
 import functools
 from collections.abc import Sequence
+from typing import Any
 
 import numpy as np
 from matplotlib.figure import Figure
@@ -85,6 +91,39 @@ def joint_labels(run: Run, n_joints: int, joint_names: Sequence[str] | None = No
     return names if len(names) == n_joints else [f"joint {d + 1}" for d in range(n_joints)]
 
 
+#: A component explaining less than this share of the variance is drawn as "no variance", not as its
+#: (arbitrary, noise-like) loadings: the data had fewer independent directions than components.
+_NO_VARIANCE = 1e-9
+
+
+def oriented_factors(dec: Any, n: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """(W, C, variance share) of the first ``n`` components, each PCA component's sign fixed for display.
+
+    A PCA component and its activation share an arbitrary sign. Spatiotemporal: each is flipped so that
+    its mean amplitude over the episodes is positive (positive activations); spatial (centred data, so the
+    activations average zero): so that its largest loading is positive. W and C flip together, so every
+    reconstruction is unchanged. The share is VAF_k - VAF_(k-1).
+    """
+    w, c = dec.synergies[:n].copy(), dec.activations[..., :n].copy()
+    vaf = dec.r2("vaf")
+    share = np.diff(np.concatenate([[0.0], vaf[:n]]))
+    if dec.method == "pca":
+        if dec.kind == "spatiotemporal":
+            signs = np.sign(c.mean(axis=0))
+        else:
+            flat = w.reshape(n, -1)
+            signs = np.sign(flat[np.arange(n), np.argmax(np.abs(flat), axis=1)])
+        signs[signs == 0] = 1.0
+        w *= signs.reshape((-1,) + (1,) * (w.ndim - 1))
+        c *= signs
+    return w, c, share
+
+
+def _no_variance(ax: Any) -> None:
+    ax.text(0.5, 0.5, "0 % of variance:\nno synergy here", transform=ax.transAxes, ha="center", va="center",
+            fontsize=6.5, color="0.4")
+
+
 def _title(run: Run, result: CheckpointSynergy) -> str:
     steps = run.env_steps([result.epoch])[0]
     return f"{run.label}, checkpoint {result.epoch} ({format_steps(steps)} env steps)"
@@ -105,10 +144,13 @@ def spatial_components(
     n = min(n, dec.n_components)
     names = joint_labels(run, dec.synergies.shape[1], joint_names)
     fig, axes = new_figure(n, width=min(PAGE, 2.3 * n + 0.8), height=0.25 * len(names) + 1.2)
-    vaf = dec.r2("vaf")
+    w, _, share = oriented_factors(dec, n)
     for k, ax in enumerate(axes):
-        gain = vaf[k] - (vaf[k - 1] if k else 0.0)
-        ax.barh(np.arange(len(names)), dec.synergies[k], color=color(k))
+        gain = share[k]
+        if gain < _NO_VARIANCE:
+            _no_variance(ax)
+        else:
+            ax.barh(np.arange(len(names)), w[k], color=color(k))
         ax.set_yticks(np.arange(len(names)), names if k == 0 else [""] * len(names))
         ax.invert_yaxis()
         ax.set_xlim(-1, 1)
@@ -137,17 +179,19 @@ def spatiotemporal_components(
     fig = Figure(figsize=(min(PAGE, 2.2 * n + 0.8), 0.55 * n_joints + 0.9), layout="constrained")
     grid = fig.subplots(n_joints, n, sharex=True, sharey=True, squeeze=False)
     t = np.arange(dec.synergies.shape[2]) + result.window.start
-    vaf = dec.r2("vaf")
+    w, _, share = oriented_factors(dec, n)
     for k in range(n):
         for d in range(n_joints):
             ax = grid[d, k]
-            ax.plot(t, dec.synergies[k, d], color=color(k), linewidth=1.0)
+            if share[k] >= _NO_VARIANCE:
+                ax.plot(t, w[k, d], color=color(k), linewidth=1.0)
+            elif d == 0:
+                _no_variance(ax)
             ax.axhline(0, color="0.4", linestyle="--", linewidth=0.5)
             ax.grid(False)
             if k == 0:
                 ax.set_ylabel(names[d], rotation=0, ha="right", va="center")
-        gain = vaf[k] - (vaf[k - 1] if k else 0.0)
-        grid[0, k].set_title(f"W{k + 1} ({100 * gain:.0f}%)")
+        grid[0, k].set_title(f"W{k + 1} ({100 * share[k]:.0f}%)")
         grid[-1, k].set_xlabel("step")
     fig.suptitle(_title(run, result) + " (window steps, phase-aligned)", fontsize=8)
     return fig
@@ -157,17 +201,24 @@ def spatiotemporal_components(
 def activations(
     run: Run, epoch: int | None = None, *, n: int = 3, settings: AnalysisSettings | None = None
 ) -> Figure:
-    """Activations C: spatiotemporal amplitude per episode (bars) and spatial C_k(t) of episode 1."""
+    """Activations C: spatiotemporal amplitude per episode (bars) and spatial C_k(t) of episode 1.
+
+    Signs as :func:`oriented_factors` (spatiotemporal amplitudes positive on average); components with no
+    variance are left out.
+    """
     result = checkpoint_synergy(run, epoch, settings)
     st, sp = result.spatiotemporal, result.spatial
     fig, axes = new_figure(2, width=PAGE, height=2.4)
     n_st = min(n, st.n_components)
+    _, st_c, st_share = oriented_factors(st, n_st)
     episodes = np.arange(st.activations.shape[0])
     width = 0.8 / n_st
     for k in range(n_st):
+        if st_share[k] < _NO_VARIANCE:
+            continue  # no variance: its amplitudes are rounding noise
         axes[0].bar(
             episodes + 1 + (k - (n_st - 1) / 2) * width,
-            st.activations[:, k],
+            st_c[:, k],
             width * 0.92,
             color=color(k),
             label=f"synergy {k + 1}",
@@ -177,9 +228,11 @@ def activations(
     axes[0].set_title("spatiotemporal activations")
     axes[0].set_xticks(episodes + 1)
     n_sp = min(n, sp.n_components)
+    _, sp_c, sp_share = oriented_factors(sp, n_sp)
     t = np.arange(sp.activations.shape[1]) + result.window.start
     for k in range(n_sp):
-        axes[1].plot(t, sp.activations[0, :, k], color=color(k), linewidth=1.0)
+        if sp_share[k] >= _NO_VARIANCE:
+            axes[1].plot(t, sp_c[0, :, k], color=color(k), linewidth=1.0)
     axes[1].set_xlabel("step")
     axes[1].set_ylabel("activation")
     axes[1].set_title("spatial activations, episode 1")

@@ -111,6 +111,9 @@ def r2_curves(run: Run, *, definition: str = "reference") -> Figure:
                 nan_curves += 1
                 continue
             ax.plot(k, curve, color=cmap(norm(step)), linewidth=1.0, marker="o", markersize=2)
+        if not np.isfinite(r2).any():  # an empty panel would look like a drawing error
+            ax.text(0.5, 0.5, "no data\n(every R² is NaN: constant joints)", transform=ax.transAxes,
+                    ha="center", va="center", fontsize=7, color="0.4")
         ax.set_title(f"{kind} synergies")
         ax.set_xlabel("number of synergies k")
         ax.set_ylabel("R²" if definition == "reference" else "VAF")
