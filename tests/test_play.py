@@ -49,7 +49,12 @@ def test_play_writes_the_collected_episodes(run):
     assert plan_play(run, None, PlayConfig(episodes=3)).reset_seeds == (11, 12, 13)
     assert plan_play(run, None, PlayConfig(seed=5, episodes=2)).reset_seeds == (5, 6)
     assert plan.output == run / "videos" / "000001.mp4" and plan.epoch == 1
-    result = play(plan)
+    import io
+
+    log = io.StringIO()
+    result = play(plan, log=log)
+    lines = [line for line in log.getvalue().splitlines() if line.startswith("frame ")]
+    assert lines and lines[-1].startswith("frame 8/8 (100 %)")  # progress while rendering, not only at the end
     frames = _read(result.path)
     assert result.frames == 2 * (3 + 1) and frames.shape == (8, 24, 32, 3)
     from motorsynergy.tasks import make

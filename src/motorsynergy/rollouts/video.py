@@ -22,6 +22,7 @@ from __future__ import annotations
 
 import os
 import sys
+import time
 from dataclasses import asdict, dataclass
 from pathlib import Path
 from typing import Any
@@ -185,6 +186,9 @@ def play(plan: PlayPlan, *, log: Any = None) -> PlayResult:
         body = getattr(getattr(base, "task_info", None), "body", None)
         fps = float(env.metadata.get("render_fps") or round(1.0 / float(getattr(base, "dt", 0.05))))
         returns = []
+        started = time.monotonic()
+        total_frames = cfg.episodes * (cfg.steps + 1)  # at most: an episode may end early
+        every = max(1, total_frames // 10)  # a line each tenth: rendering 1 000 frames takes minutes
         with Framer(base.model, view=cfg.camera or default_view(body), body=body, width=cfg.width,
                     height=cfg.height) as framer, VideoWriter(plan.output, fps=fps) as video:
             for episode in range(cfg.episodes):
@@ -198,6 +202,8 @@ def play(plan: PlayPlan, *, log: Any = None) -> PlayResult:
                     total += float(reward)
                     steps += 1
                     video.append(framer.render(base.data))
+                    if log is not None and video.frames % every == 0:
+                        _progress_line(log, video.frames, total_frames, time.monotonic() - started)
                     if terminated or truncated:
                         break
                 returns.append(total)
@@ -208,6 +214,14 @@ def play(plan: PlayPlan, *, log: Any = None) -> PlayResult:
     finally:
         env.close()
     return PlayResult(path=plan.output, epoch=plan.epoch, frames=frames, fps=fps, returns=tuple(returns))
+
+
+def _progress_line(log: Any, done: int, total: int, seconds: float) -> None:
+    """``frame 200/1000 (20 %), 48 s, about 3 min 12 s left`` (the total is the most frames the plan can have)."""
+    left = seconds / done * (total - done) if done else 0.0
+    minutes, rest = divmod(int(round(left)), 60)
+    eta = f"{minutes} min {rest:02d} s" if minutes else f"{rest} s"
+    print(f"frame {done}/{total} ({100 * done // total} %), {seconds:.0f} s, about {eta} left", file=log, flush=True)
 
 
 def play_headless(plan: PlayPlan, *, timeout: float | None = None) -> str:
