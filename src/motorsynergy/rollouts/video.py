@@ -219,7 +219,7 @@ def play(plan: PlayPlan, *, log: Any = None) -> PlayResult:
 def _progress_line(log: Any, done: int, total: int, seconds: float) -> None:
     """``frame 200/1000 (20 %), 48 s, about 3 min 12 s left`` (the total is the most frames the plan can have)."""
     left = seconds / done * (total - done) if done else 0.0
-    minutes, rest = divmod(int(round(left)), 60)
+    minutes, rest = divmod(round(left), 60)
     eta = f"{minutes} min {rest:02d} s" if minutes else f"{rest} s"
     print(f"frame {done}/{total} ({100 * done // total} %), {seconds:.0f} s, about {eta} left", file=log, flush=True)
 
