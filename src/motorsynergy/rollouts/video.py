@@ -221,7 +221,8 @@ def _progress_line(log: Any, done: int, total: int, seconds: float) -> None:
     left = seconds / done * (total - done) if done else 0.0
     minutes, rest = divmod(round(left), 60)
     eta = f"{minutes} min {rest:02d} s" if minutes else f"{rest} s"
-    print(f"frame {done}/{total} ({100 * done // total} %), {seconds:.0f} s, about {eta} left", file=log, flush=True)
+    print(f"frame {done}/{total} ({100 * done // total} %), {seconds:.0f} s, about {eta} left",
+          file=log, flush=True)
 
 
 def play_headless(plan: PlayPlan, *, timeout: float | None = None) -> str:
