@@ -342,3 +342,16 @@ def test_components_are_drawn_with_positive_activations_and_no_variance_marked()
     np.testing.assert_allclose(c[:, :1] @ w[:1].reshape(1, -1),
                                dec.activations[:, :1] @ dec.synergies[:1].reshape(1, -1), atol=1e-12)
     assert share[0] == pytest.approx(1.0) and (share[1:] < 1e-9).all()  # the rest: no variance
+
+
+def test_a_missing_evaluation_is_explained_from_run_json_not_guessed():
+    from types import SimpleNamespace
+
+    from motorsynergy.plots.development import _no_eval_reason
+
+    chose = [SimpleNamespace(meta={"config": {"eval_episodes": 0}})] * 2
+    assert "were trained without evaluation episodes (eval_episodes = 0" in _no_eval_reason(chose)
+    assert "--eval-episodes 0?" not in _no_eval_reason(chose)  # the demo chose it: no hint to the user
+    mixed = [*chose[:1], SimpleNamespace(meta={"config": {"eval_episodes": 3}})]
+    assert _no_eval_reason(mixed).startswith("1 of 2 runs")
+    assert _no_eval_reason([SimpleNamespace(meta={})]) == "progress.csv has no evaluation values for every run."

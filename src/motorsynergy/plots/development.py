@@ -286,17 +286,23 @@ def energy_curves(groups: Sequence[Group], *, source: str = "auto") -> Figure:
     if use_progress:
         add_note(fig, "From each epoch's evaluation episodes (progress.csv).")
     else:
-        add_note(
-            fig,
-            "From the deterministic rollouts of each checkpoint (synergy.csv); progress.csv has no "
-            "evaluation values for every run (trained with --eval-episodes 0?).",
-        )
+        add_note(fig, "From the deterministic rollouts of each checkpoint (synergy.csv): " + _no_eval_reason(runs))
     _common_notes(fig, runs)
     _finish(axes)
     return fig
 
 
 @styled
+def _no_eval_reason(runs: Sequence[Run]) -> str:
+    """Why progress.csv lacks evaluation values, from what the runs recorded (never a guess)."""
+    without = [r for r in runs if (r.meta.get("config") or {}).get("eval_episodes") == 0]
+    if without and len(without) == len(runs):
+        return "the runs were trained without evaluation episodes (eval_episodes = 0 in their run.json)."
+    if without:
+        return f"{len(without)} of {len(runs)} runs were trained without evaluation episodes (eval_episodes = 0)."
+    return "progress.csv has no evaluation values for every run."
+
+
 def returns_curves(groups: Sequence[Group]) -> Figure:
     """Training return per epoch (and evaluation return when recorded) from ``progress.csv``, mean ± std."""
     series = series_of(groups)
@@ -327,6 +333,6 @@ def returns_curves(groups: Sequence[Group]) -> Figure:
         ax.set_ylabel(label)
     shared_legend(fig, axes[0])
     if not have_eval:
-        add_note(fig, "No evaluation returns recorded (trained with --eval-episodes 0): training return only.")
+        add_note(fig, "Training return only: " + _no_eval_reason(runs))
     _finish(axes)
     return fig
