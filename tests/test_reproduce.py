@@ -330,3 +330,85 @@ def test_a_killed_reproduce_resumes_without_redoing_finished_runs(smoke):
     after = _digest(smoke["done_run"])
     assert after == smoke["before"]  # the run finished before the kill was not touched
     assert "done   HC seed 1 (finished earlier)" in smoke["second"].stdout  # no process started for it
+
+
+# ------------------------------------------------------------------------------- vmapped seeds (GPU path)
+VMAPPED = """[plan]
+name = "vm"
+
+[scales.gpu]
+vmap_seeds = true
+seeds = [1, 2]
+epochs = 2
+checkpoint_every = 1
+epoch_length = 100
+warmup_steps = 50
+batch_size = 16
+eval_episodes = 0
+algo_config = { hidden = [8, 8] }
+collect = { n_episodes = 3, n_steps = 60 }
+
+[scales.gpu.analysis]
+window = "fixed"
+start = 0
+length = 40
+desired_dist = false
+x_speed_index = false
+n_episodes = 3
+n_components = 3
+
+[[runs]]
+name = "A"
+env_id = "VA-Energy0-v0"
+"""
+
+
+def test_a_gpu_scale_groups_the_seeds_of_a_run_and_falls_back_without_a_gpu(tmp_path, monkeypatch):
+    import io
+
+    from motorsynergy.experiments import jobs as jobs_module
+
+    path = _plan(tmp_path, VMAPPED)
+    seen = []
+
+    class Stop(Exception):
+        pass
+
+    def runner(plan, selected, *rest):
+        seen.append(list(selected))
+        raise Stop  # what would run is all this test needs
+
+    def jobs_of(**options):
+        with pytest.raises(Stop):
+            reproduce(path, "gpu", results=tmp_path, runner=runner, **options)
+        return seen[-1]
+
+    out = io.StringIO()
+    monkeypatch.setattr(jobs_module, "accelerator_backend", lambda: "cpu")
+    assert [j.label for j in jobs_of(stream=out)] == ["A seed 1", "A seed 2"]  # CPU path: a process per seed
+    assert "meant for a GPU" in out.getvalue() and "running the CPU path instead" in out.getvalue()
+    monkeypatch.setattr(jobs_module, "accelerator_backend", lambda: "gpu")
+    grouped = jobs_of(stream=io.StringIO())
+    assert [j.label for j in grouped] == ["A seeds 1,2"] and grouped[0].config.train.seeds == (1, 2)
+    assert len(jobs_of(stream=io.StringIO(), vmap_seeds=False)) == 2
+
+
+def test_a_vmapped_job_trains_every_seed_of_its_run_in_one_process(tmp_path):
+    import io
+
+    path = _plan(tmp_path, VMAPPED)
+    out = io.StringIO()
+    result = reproduce(path, "gpu", results=tmp_path, stream=out, vmap_seeds=True)  # forced, here on the CPU
+    assert not result.failures, out.getvalue()
+    assert [r.job.label for r in result.results] == ["A seeds 1,2"]
+    experiment = tmp_path / "vm-gpu"
+    status = json.loads((experiment / "jobs" / "a-seeds-1-2.json").read_text())
+    assert status["state"] == "done"
+    for seed in (1, 2):
+        run = experiment / "VA-Energy0-v0" / "sac" / f"seed-{seed}"
+        meta = json.loads((run / "run.json").read_text())
+        assert meta["status"] == "complete" and meta["seeds_in_process"] == [1, 2]
+        assert (run / "synergy.csv").is_file()
+    assert (experiment / "summary.csv").is_file() and (experiment / "report.html").is_file()
+    again = reproduce(path, "gpu", results=tmp_path, stream=io.StringIO(), vmap_seeds=True)
+    assert [r.skipped for r in again.results] == [True]  # finished: no process started again

@@ -24,7 +24,8 @@ def _handler(args: argparse.Namespace) -> int:
 
     try:
         result = reproduce(args.plan, args.scale, results=args.results, jobs=args.jobs, executor=args.executor,
-                           address=args.address, only=args.only or (), stream=sys.stdout)
+                           address=args.address, only=args.only or (), stream=sys.stdout,
+                           vmap_seeds=args.vmap_seeds)
     except KeyboardInterrupt:
         print("interrupted: run the same command again to continue (finished work is kept)")
         return 130
@@ -51,4 +52,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
                         help="Ray cluster address (ray start --head prints it; default: a local Ray)")
     parser.add_argument("--only", nargs="+", metavar="RUN[:SEED]", default=None,
                         help="run only these jobs (the failure list prints such commands)")
+    parser.add_argument("--vmap-seeds", action=argparse.BooleanOptionalAction, default=None,
+                        help="train the seeds of each run in one process (vmapped on a GPU); default: as the "
+                        "scale says (vmap_seeds = true in the gpu scales), when JAX finds a GPU")
     parser.set_defaults(func=_handler)

@@ -27,6 +27,7 @@ __all__ = [
     "JOB_STAGES",
     "SINGLE_THREAD_ENV",
     "JobResult",
+    "accelerator_backend",
     "find_job",
     "finished_earlier",
     "job_files",
@@ -80,13 +81,15 @@ def finished_earlier(job: Job, status: Path) -> bool:
     record = read_status(status)
     if record.get("state") != "done" or record.get("fingerprint") != job_fingerprint(job):
         return False
-    run = job.run_dir
-    if not all((run / name).is_file() for name in ("synergy.csv", "checkpoints.csv", "run.json")):
-        return False  # checkpoints.csv: written by this version's analysis (an older one is analysed again)
-    try:
-        return read_run_json(run).get("status") == "complete"
-    except MotorsynergyError:
-        return False
+    for run in job.run_dirs:
+        if not all((run / name).is_file() for name in ("synergy.csv", "checkpoints.csv", "run.json")):
+            return False  # checkpoints.csv: written by this version's analysis (an older one is analysed again)
+        try:
+            if read_run_json(run).get("status") != "complete":
+                return False
+        except MotorsynergyError:
+            return False
+    return True
 
 
 def skip_finished(job: Job, status: Path, log: Path, overview: Any, out: list[JobResult]) -> bool:
@@ -101,8 +104,9 @@ def skip_finished(job: Job, status: Path, log: Path, overview: Any, out: list[Jo
 
 
 def find_job(jobs: Sequence[Job], run: str, seed: int) -> Job:
+    """The job of ``run`` that trains ``seed`` (a vmapped job trains several)."""
     for job in jobs:
-        if job.run == run and job.seed == int(seed):
+        if job.run == run and int(seed) in job.all_seeds:
             return job
     raise MotorsynergyError(f"the plan has no job {run!r} seed {seed}", where="--only",
                             fix="motorsynergy plan PLAN --scale S lists the runs and seeds")
@@ -116,7 +120,7 @@ def select_jobs(jobs: Sequence[Job], only: Sequence[str] = ()) -> list[Job]:
     names = sorted({j.run for j in jobs})
     for item in only:
         run, _, seed = item.rpartition(":") if ":" in item else (item, "", "")
-        matches = [j for j in jobs if j.run == run and (not seed or str(j.seed) == seed)]
+        matches = [j for j in jobs if j.run == run and (not seed or seed in map(str, j.all_seeds))]
         if not matches:
             raise MotorsynergyError(f"no job matches {item!r}", where="--only",
                                     fix=f"use RUN or RUN:SEED with RUN one of {names}")
@@ -148,7 +152,8 @@ def jobs_dir(experiment: Path) -> Path:
 
 def job_files(experiment: Path, job: Job) -> tuple[Path, Path]:
     """The log and the status file of ``job``."""
-    stem = f"{run_slug(job.run)}-seed-{job.seed}"
+    stem = (f"{run_slug(job.run)}-seeds-{'-'.join(map(str, job.all_seeds))}" if job.vmapped
+            else f"{run_slug(job.run)}-seed-{job.seed}")
     return jobs_dir(experiment) / f"{stem}.log", jobs_dir(experiment) / f"{stem}.json"
 
 
@@ -156,14 +161,16 @@ def worker_argv(plan: Plan, job: Job, results: str | Path, status: Path) -> list
     """The command line of the process that runs ``job``."""
     return [sys.executable, "-m", "motorsynergy.experiments.worker", "--plan", str(plan.path), "--scale",
             job.scale, "--run", job.run, "--seed", str(job.seed), "--results", str(results),
-            "--status", str(status)]
+            "--status", str(status), *(["--vmap-seeds"] if job.vmapped else [])]
 
 
 def retry_command(source: str, job: Job, results: str | Path, executor: str = "local",
                   address: str | None = None) -> str:
     """The command that runs ``job`` again (alone, on the same executor), for the failure list."""
     argv = ["motorsynergy", "reproduce", source, "--scale", job.scale, "--results", str(results),
-            "--only", f"{job.run}:{job.seed}"]
+            "--only", job.run if job.vmapped else f"{job.run}:{job.seed}"]
+    if job.vmapped:
+        argv.append("--vmap-seeds")
     if executor != "local":
         argv += ["--executor", executor] + (["--address", address] if address else [])
     return shlex.join(argv)
@@ -190,14 +197,36 @@ def with_parent_death_signal(argv: Sequence[str], signum: int) -> list[str]:
     return [sys.executable, "-c", LAUNCHER, str(os.getpid()), str(int(signum)), *argv]
 
 
-def worker_env() -> dict[str, str]:
+def worker_env(gpu_processes: int = 0) -> dict[str, str]:
+    """The environment of a job process: single-threaded XLA and BLAS on the CPU; with ``gpu_processes``
+    sharing one GPU, each may take ``0.9 / gpu_processes`` of its memory (JAX would take 75 % each)."""
     from motorsynergy.rollouts.dispatch import XLA_SINGLE_THREAD
 
     env = dict(os.environ)
     env.setdefault("XLA_FLAGS", XLA_SINGLE_THREAD)
     for key, value in SINGLE_THREAD_ENV.items():
         env.setdefault(key, value)
+    if gpu_processes:
+        env.setdefault("XLA_PYTHON_CLIENT_MEM_FRACTION", f"{0.9 / gpu_processes:.2f}")
     return env
+
+
+def accelerator_backend(timeout: float = 120.0) -> str:
+    """JAX's default backend here (``cpu``, ``gpu``, ``tpu``), asked in a child process.
+
+    A child, so that this process (the coordinator) neither imports JAX nor takes GPU memory: the
+    check runs with preallocation off and the answer is all that comes back. ``cpu`` when JAX fails.
+    """
+    import subprocess
+
+    env = {**os.environ, "XLA_PYTHON_CLIENT_PREALLOCATE": "false"}
+    try:
+        out = subprocess.run([sys.executable, "-c", "import jax; print(jax.default_backend())"],
+                             capture_output=True, text=True, timeout=timeout, env=env)
+    except (OSError, subprocess.TimeoutExpired):
+        return "cpu"
+    lines = out.stdout.strip().splitlines()
+    return lines[-1].strip() if out.returncode == 0 and lines else "cpu"
 
 
 def read_status(path: Path) -> dict[str, Any]:

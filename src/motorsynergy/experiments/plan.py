@@ -4,8 +4,9 @@ A plan file (docs/reproducing.md, "Plan files") has these tables::
 
     [plan]        name, title, description
     [defaults]    run settings shared by every run (the fields of ``motorsynergy run --config``)
-    [scales.S]    run settings of scale S (smoke, quick, paper, or any name), plus a description and
-                  optionally ``runs = [...]``: the plan runs this scale keeps (default: every run)
+    [scales.S]    run settings of scale S (smoke, quick, paper, or any name), plus a description,
+                  optionally ``runs = [...]``: the plan runs this scale keeps (default: every run), and
+                  ``vmap_seeds = true``: on a GPU, the seeds of each run train in one vmapped process
     [[runs]]      name, env_id, optional settings; [runs.S] settings of that run at scale S only
     [[groups]]    name, runs (run names), figures (figure kinds, ``motorsynergy plot --list``)
     [[claims]]    name, text, test (positive | negative | greater | less), metric, runs, and the
@@ -113,26 +114,45 @@ class Claim:
 
 @dataclass(frozen=True)
 class Job:
-    """One seed of one run at one scale: a single-seed pipeline config and the run folder it writes."""
+    """One seed of one run at one scale (a single-seed pipeline config and the run folder it writes), or,
+    with vmapped seeds, every seed of one run in one process (``seeds``; ``seed`` is the first)."""
 
     plan: str
     scale: str
     run: str
     seed: int
     config: PipelineConfig
+    seeds: tuple[int, ...] = ()
+    """All the seeds of a vmapped job (empty for a single-seed job)."""
+
+    @property
+    def all_seeds(self) -> tuple[int, ...]:
+        return self.seeds or (self.seed,)
+
+    @property
+    def vmapped(self) -> bool:
+        """Whether this job trains several seeds in one process."""
+        return len(self.all_seeds) > 1
 
     @property
     def run_dir(self) -> Path:
+        """The run folder of the (first) seed."""
         return self.config.run_dirs()[0]
 
     @property
+    def run_dirs(self) -> list[Path]:
+        return self.config.run_dirs()
+
+    @property
     def label(self) -> str:
+        if self.vmapped:
+            return f"{self.run} seeds {','.join(map(str, self.all_seeds))}"
         return f"{self.run} seed {self.seed}"
 
     @property
     def env_steps(self) -> int:
-        """Training env steps of this job (epochs × epoch length; the warm-up is inside the first epoch)."""
-        return int(self.config.epochs) * int(self.config.train.epoch_length)
+        """Training env steps of this job (epochs × epoch length × seeds; the warm-up is in the first epoch)."""
+        return int(self.config.epochs) * int(self.config.train.epoch_length) * len(self.all_seeds)
 
 
 @dataclass(frozen=True)
@@ -151,6 +171,12 @@ class Plan:
     claims: tuple[Claim, ...]
     scale_runs: Mapping[str, tuple[str, ...]] = dataclasses.field(default_factory=dict)
     """Scale -> the run names it keeps (``runs = [...]`` under ``[scales.S]``); a scale not listed keeps all."""
+    scale_vmap: Mapping[str, bool] = dataclasses.field(default_factory=dict)
+    """Scale -> whether it asks for the seeds of each run in one vmapped process (``vmap_seeds = true``)."""
+
+    def wants_vmapped_seeds(self, scale: str) -> bool:
+        """Whether ``scale`` asks for one vmapped process per run (on a GPU; see ``reproduce``)."""
+        return bool(self.scale_vmap.get(self.check_scale(scale), False))
 
     def runs_at(self, scale: str) -> tuple[PlanRun, ...]:
         """The runs ``scale`` keeps, in plan order."""
@@ -213,8 +239,22 @@ class Plan:
     def seeds(self, run: PlanRun, scale: str) -> tuple[int, ...]:
         return tuple(int(s) for s in self.settings(run, scale).get("seeds", (1,)))
 
-    def jobs(self, scale: str, results: str | Path = "results") -> list[Job]:
-        """Every (run, seed) of ``scale``, in plan order; runs with the same folder must be the same run."""
+    def jobs(self, scale: str, results: str | Path = "results", *, vmap_seeds: bool = False) -> list[Job]:
+        """Every (run, seed) of ``scale``, in plan order; runs with the same folder must be the same run.
+
+        ``vmap_seeds``: one job per run instead, training all its seeds in one process (the run folders
+        are the same, one per seed; the learner states are stacked and ``jax.vmap``-ed on a GPU).
+        """
+        if vmap_seeds:
+            single = {(j.run, j.seed): j for j in self.jobs(scale, results)}  # the folder checks, once
+            grouped: list[Job] = []
+            for run in self.runs_at(scale):
+                seeds = tuple(s for s in self.seeds(run, scale) if (run.name, s) in single)
+                if seeds:
+                    config = self.pipeline_config(run, scale, results, seeds)
+                    grouped.append(Job(self.name, scale, run.name, seeds[0], config, seeds if len(seeds) > 1
+                                       else ()))
+            return grouped
         jobs: list[Job] = []
         by_folder: dict[Path, Job] = {}
         for run in self.runs_at(scale):
@@ -380,9 +420,16 @@ def load_plan(source: str | Path) -> Plan:
     if not isinstance(scales_table, Mapping) or not scales_table:
         raise check.fail("the plan needs at least one [scales.NAME] table", "scales",
                          fix="add e.g. [scales.quick] epochs = 50")
-    scales, scale_runs = {}, {}
+    scales, scale_runs, scale_vmap = {}, {}, {}
     for scale, table in scales_table.items():
         check_experiment_name(f"{head['name']}-{scale}", where=f"{path}: [scales.{scale}]")
+        if isinstance(table, Mapping) and "vmap_seeds" in table:
+            if not isinstance(table["vmap_seeds"], bool):
+                raise check.fail(f"vmap_seeds in [scales.{scale}] must be true or false, got "
+                                 f"{table['vmap_seeds']!r}", "vmap_seeds", fix="vmap_seeds = true",
+                                 after=_line_of(text, scale))
+            scale_vmap[scale] = table["vmap_seeds"]
+            table = {k: v for k, v in table.items() if k != "vmap_seeds"}
         if isinstance(table, Mapping) and "runs" in table:
             kept = table["runs"]
             if not isinstance(kept, list) or not kept or not all(isinstance(r, str) for r in kept):
@@ -459,7 +506,7 @@ def load_plan(source: str | Path) -> Plan:
         _check_claim_metric(check, claims[-1], text)
     plan = Plan(str(head["name"]), str(head.get("title", head["name"])), str(head.get("description", "")), path,
                 defaults, scales, {s: str(t.get("description", "")) for s, t in scales_table.items()},
-                tuple(runs), tuple(groups), tuple(claims), scale_runs)
+                tuple(runs), tuple(groups), tuple(claims), scale_runs, scale_vmap)
     for scale in plan.scales:
         primary = [c.name for c in plan.claims_at(scale) if c.primary]
         if len(primary) > 1:

@@ -119,6 +119,29 @@ def draw_group_figures(plan: Plan, scale: str, results: str | Path) -> list[Path
     return written
 
 
+def _vmapped_seeds(plan: Plan, scale: str, asked: bool | None, progress: Progress) -> bool:
+    """Whether the seeds of each run train in one process: forced by ``asked``, else the scale's
+    ``vmap_seeds`` when a GPU is here; a scale that asks for it on a machine without one falls back
+    to one single-threaded CPU process per seed, and says so."""
+    if asked is not None:
+        return asked
+    if not plan.wants_vmapped_seeds(scale):
+        return False
+    from motorsynergy.experiments.jobs import accelerator_backend
+
+    backend = accelerator_backend()
+    if backend != "cpu":
+        progress.emit_line("reproduce", plan.experiment(scale),
+                           f"JAX backend {backend}: the seeds of each run train in one vmapped process")
+        return True
+    progress.emit_line("reproduce", plan.experiment(scale),
+                       f"scale {scale!r} is meant for a GPU (the seeds of each run vmapped in one process), but "
+                       "JAX finds none here (backend cpu): running the CPU path instead, one single-threaded "
+                       "process per seed, --jobs at a time (install the CUDA build with pip install -e "
+                       "'.[cuda]' on a GPU machine; --vmap-seeds forces one process per run)")
+    return False
+
+
 # --------------------------------------------------------------------------------------------- entry
 def reproduce(
     source: str | Path,
@@ -132,17 +155,20 @@ def reproduce(
     stream: TextIO | None = sys.stdout,
     tty: bool | None = None,
     runner: Callable[..., list[JobResult]] | None = None,
+    vmap_seeds: bool | None = None,
 ) -> ReproduceResult:
     """Run every job of ``source`` at ``scale`` (``jobs`` at a time), then finish the plan.
 
     Holds the experiment's lock for the whole call. Returns every job's result; the plan is
     finished (summary, report, figures, claims) only when every selected job succeeded.
+    ``vmap_seeds``: train the seeds of each run in one process (``None``: as the scale says, on a GPU).
     """
     from motorsynergy.fileio import folder_lock
 
     started = time.perf_counter()
     plan = load_plan(source)
-    all_jobs = plan.jobs(scale, results)
+    vmapped = _vmapped_seeds(plan, scale, vmap_seeds, Progress(stream))
+    all_jobs = plan.jobs(scale, results, vmap_seeds=vmapped)
     selected = select_jobs(all_jobs, only)
     experiment = Path(results) / plan.experiment(scale)
     if int(jobs) < 1:

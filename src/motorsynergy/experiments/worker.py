@@ -57,6 +57,7 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--scale", required=True)
     parser.add_argument("--run", required=True, help="the run's name in the plan")
     parser.add_argument("--seed", required=True, type=int)
+    parser.add_argument("--vmap-seeds", action="store_true", help="the run's job that trains all its seeds")
     parser.add_argument("--results", required=True)
     parser.add_argument("--status", help="JSON status file to keep current")
     args = parser.parse_args(argv)
@@ -75,10 +76,11 @@ def main(argv: list[str] | None = None) -> int:
     from motorsynergy.experiments.plan import load_plan
     from motorsynergy.experiments.progress import Progress
 
-    status = StatusWriter(args.status, f"{args.run} seed {args.seed}") if args.status else None
+    label = f"{args.run} seeds from {args.seed}" if args.vmap_seeds else f"{args.run} seed {args.seed}"
+    status = StatusWriter(args.status, label) if args.status else None
     try:
         plan = load_plan(args.plan)
-        job = find_job(plan.jobs(args.scale, args.results), args.run, args.seed)
+        job = find_job(plan.jobs(args.scale, args.results, vmap_seeds=args.vmap_seeds), args.run, args.seed)
         if status:
             status.write(state="running", stage="start", done=0, total=0, eta=None, values={}, detail="")
         run_job(job, progress=Progress(sys.stdout, on_event=status))
