@@ -7,7 +7,7 @@ VENV   := .venv
 BIN    := $(VENV)/bin
 STAMP  := $(VENV)/.installed-dev
 
-.PHONY: setup test demo lint clean
+.PHONY: setup test test-fast demo lint clean
 
 # pip >= 21.3 installs a pyproject project editable (PEP 660); a newer bundled pip is kept as it is (no download:
 # `--upgrade pip` fetched the newest pip on every fresh setup, about 13 s on a busy 2-core machine).
@@ -24,6 +24,11 @@ setup: $(STAMP)
 test: $(STAMP)
 	MUJOCO_GL=$${MUJOCO_GL:-egl} XLA_FLAGS="--xla_cpu_multi_thread_eigen=false intra_op_parallelism_threads=1" \
 		$(BIN)/python -m pytest -q -n 2 --dist loadfile
+
+# The fast tier: everything but the modules that train agents or run whole pipelines (tests/conftest.py)
+test-fast: $(STAMP)
+	MUJOCO_GL=$${MUJOCO_GL:-egl} XLA_FLAGS="--xla_cpu_multi_thread_eigen=false intra_op_parallelism_threads=1" \
+		$(BIN)/python -m pytest -q -n 2 --dist loadfile -m "not slow"
 
 lint: $(STAMP)
 	$(BIN)/ruff check src tests benchmarks

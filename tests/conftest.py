@@ -5,9 +5,10 @@ Most of a tiny training run's time is XLA compiling its update step (about 20 s 
 hits across calls. JAX's persistent compilation cache is keyed by the lowered program (shapes,
 constants, flags, jax version), not by the Python function: a later run with the same shapes and
 hyperparameters loads the executable compiled by an earlier one instead of compiling it again. A loaded
-executable is the same machine code, so every number is unchanged (tests/test_pinned_numbers.py checks that
-its digits stay identical). The cache lives in a fresh temporary folder per session, so a run of the suite
-never depends on a previous one; set ``JAX_COMPILATION_CACHE_DIR`` to keep one across sessions instead.
+executable is the same machine code, so every number is unchanged (tests/experiments/test_pinned_numbers.py
+checks that its digits stay identical). The cache lives in a fresh temporary folder per session, so a run of
+the suite never depends on a previous one; set ``JAX_COMPILATION_CACHE_DIR`` to keep one across sessions
+instead.
 """
 
 from __future__ import annotations
@@ -15,6 +16,7 @@ from __future__ import annotations
 import os
 import shutil
 import tempfile
+from pathlib import Path
 
 _SESSION_CACHE: str | None = None
 
@@ -31,6 +33,28 @@ def pytest_configure(config) -> None:
     jax.config.update("jax_compilation_cache_dir", os.environ["JAX_COMPILATION_CACHE_DIR"])
     jax.config.update("jax_persistent_cache_min_compile_time_secs",
                       float(os.environ["JAX_PERSISTENT_CACHE_MIN_COMPILE_TIME_SECS"]))
+
+
+#: Test modules that train agents, run whole pipelines or start commands in subprocesses: ``make test``
+#: runs them, ``make test-fast`` (``-m "not slow"``, the tier for a quick check while editing) leaves them out.
+SLOW_MODULES = frozenset({
+    "experiments/test_pipeline.py", "experiments/test_demo.py", "experiments/test_reproduce.py",
+    "experiments/test_ray.py", "experiments/test_config.py", "experiments/test_live_synergy.py",
+    "experiments/test_pinned_numbers.py", "rl/test_resume.py", "rl/test_training.py", "rl/test_checkpoint.py",
+    "rl/test_updates_per_call.py", "rl/test_bf16.py", "rollouts/test_play.py", "test_reliability.py",
+    "tasks/test_envs_all.py",
+})
+
+
+def pytest_collection_modifyitems(config, items) -> None:
+    """Mark the items of :data:`SLOW_MODULES` ``slow``."""
+    import pytest
+
+    root = Path(__file__).parent
+    for item in items:
+        path = Path(str(item.fspath))
+        if path.is_relative_to(root) and path.relative_to(root).as_posix() in SLOW_MODULES:
+            item.add_marker(pytest.mark.slow)
 
 
 def pytest_unconfigure(config) -> None:

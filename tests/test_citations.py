@@ -39,3 +39,10 @@ def test_every_cited_reference_section_exists() -> None:
     assert cited and linked
     assert cited - sections == set()
     assert linked - anchors == set()
+
+
+def test_every_test_file_named_in_the_docs_exists() -> None:
+    """The docs and docstrings point at the tests that check a claim; a moved test must not leave a dead name."""
+    named = {m.group(0) for p in [*FILES, *ROOT.joinpath("tests").rglob("*.py"), ROOT / "pyproject.toml"]
+             for m in re.finditer(r"tests/[\w/]+\.py", p.read_text())}
+    assert named and sorted(n for n in named if not (ROOT / n).is_file()) == []

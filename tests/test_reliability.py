@@ -7,7 +7,7 @@ every 2, latest buffer kept) and a two-seed ``run`` pipeline on the test cheetah
 real SIGINT after epoch 1 of 4 (grid of 2: an off-grid resume checkpoint at epoch 1), then resumed.
 The lock case uses a second, real process that holds the lock and is then killed with SIGKILL.
 Kill -9 during ``train``, corrupt checkpoints and pickle-bearing files are covered in
-test_rl_resume.py, test_rl_checkpoint.py and test_synergy_legacy.py; this module adds the cases of
+rl/test_resume.py, rl/test_checkpoint.py and synergy/test_legacy.py; this module adds the cases of
 the pipeline and of the new checks.
 """
 
@@ -36,7 +36,7 @@ from motorsynergy.rl import SACConfig, TrainConfig
 from motorsynergy.rollouts import CollectConfig
 from motorsynergy.rundata import checkpoint_dir, rollout_path, run_dir
 from motorsynergy.synergy.safe_npy import check_plain, read_npy
-from test_rollouts_support import register_test_env
+from rollout_helpers import register_test_env
 
 SRC = Path(__file__).resolve().parents[1] / "src"
 TRAIN = ["train", "--env", "Pendulum-v1", "--epochs", "3", "--epoch-length", "100", "--checkpoint-every", "2",

@@ -4,8 +4,8 @@ Both start from Gymnasium's shipped model files, edited with ``mujoco.MjSpec``:
 
 * ``walker2d``: the reference file is gym's ``walker2d.xml``, written in *global* coordinates, which MuJoCo
   after 2.3.3 no longer accepts. Gymnasium's ``walker2d.xml`` is that model converted to local coordinates
-  (feet friction 0.9 / 1.9 kept); ``tests/test_bodies.py`` checks the compiled joint anchors and geoms against
-  the global numbers of the original file.
+  (feet friction 0.9 / 1.9 kept); ``tests/bodies/test_bodies.py`` checks the compiled joint anchors and
+  geoms against the global numbers of the original file.
 * ``humanoid``: Gymnasium's ``humanoid.xml`` with the reference's two differences (actuator order abdomen_z,
   abdomen_y; left hip_y range [-120°, 20°]). Its motors have control range ±0.4, which the reference's action
   wrapper reached by scaling the policy's [-1, 1]; here the range is [-1, 1] and every gear is 0.4× the file's,

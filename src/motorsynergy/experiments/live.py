@@ -12,7 +12,7 @@ checkpoint is written, for every seed's run it
 3. sends the row to the tracking backends (``--log``) as ``synergy/<column>`` at that epoch.
 
 The rows equal those of ``synergy.csv`` written later by a separate ``collect`` + ``analyze``, bit for bit
-(``tests/test_live_synergy.py``), with one documented exception: with the distance window and episodes
+(``tests/experiments/test_live_synergy.py``), with one documented exception: with the distance window and episodes
 of at most 300 steps, the reference carries the window length over from the *next* checkpoint, which a
 live row cannot know; the live row then uses the settings' initial length.
 """

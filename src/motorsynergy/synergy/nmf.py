@@ -25,7 +25,7 @@ and a restart has converged when its relative decrease per iteration, :math:`(f_
 falls below ``tol``.
 The restart with the lowest final objective is kept. ``benchmarks/bench_nmf.py`` measures this against
 scikit-learn's coordinate-descent NMF (the same HALS updates, in Cython) on 10 x 1000 x 12 data and
-``tests/test_synergy_nmf.py`` checks the two agree.
+``tests/synergy/test_nmf.py`` checks the two agree.
 
 VAF is the uncentred one of EMG research, :math:`1 - \lVert X - CW\rVert_F^2 / \lVert X\rVert_F^2`.
 Synergies are returned with unit-norm rows (the scale moved into C) and sorted by the energy of

@@ -2,7 +2,7 @@
 
 Checked against an independent computation: the scanned call equals K separate jitted updates on the same
 batches with the same key handling; the loop takes exactly one update per env step, records the deviation,
-refuses a resume that changes K, and K = 1 stays the papers' loop (pinned in test_pinned_numbers.py).
+refuses a resume that changes K, and K = 1 stays the papers' loop (pinned in experiments/test_pinned_numbers.py).
 """
 
 from __future__ import annotations

@@ -16,7 +16,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from test_rollouts_support import register_test_env
+from rollout_helpers import register_test_env
 
 pytest.importorskip("motorsynergy.rl", reason="the rl layer (issue 4) is not merged yet")
 pytest.importorskip("motorsynergy.synergy", reason="the synergy layer (issue 2) is not merged yet")

@@ -16,7 +16,7 @@ from motorsynergy.cli import main
 from motorsynergy.rl import SACConfig, TrainConfig, Trainer, list_checkpoints, train
 from motorsynergy.rundata import checkpoint_dir, run_dir
 
-SRC = Path(__file__).resolve().parents[1] / "src"
+SRC = Path(__file__).resolve().parents[2] / "src"
 # epochs of 150 steps end Pendulum's 200-step episodes early: the forced episode end at each epoch is covered
 ARGS = ["train", "--env", "Pendulum-v1", "--algo", "sac", "--epochs", "6", "--epoch-length", "150",
         "--checkpoint-every", "2", "--hidden", "16", "16", "--batch-size", "32", "--buffer-size", "5000",

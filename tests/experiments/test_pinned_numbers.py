@@ -5,9 +5,9 @@ experiment end to end (SAC, 8x8 networks, seed 1, 2 epochs of 300 steps on HalfC
 100 steps per checkpoint, a fixed 40-step analysis window, 4 spatiotemporal components) and compares the
 progress.csv curve and the synergy.csv row of the final checkpoint with the values that the code at commit d9f055c
 (before any restructuring) produced for the same configuration: they were obtained by running this module as a
-script (``python tests/test_pinned_numbers.py`` prints them) on that commit and copying the output here; two runs,
-with and without the Makefile's XLA flags, gave identical digits. The relative tolerance of 1e-9 allows only for
-the printed precision; a restructuring that changes a summation order or a random stream fails it.
+script (``python tests/experiments/test_pinned_numbers.py`` prints them) on that commit and copying the output
+here; two runs, with and without the Makefile's XLA flags, gave identical digits. The relative tolerance of 1e-9
+allows only for the printed precision; a restructuring that changes a summation order or a random stream fails it.
 """
 
 from __future__ import annotations
@@ -80,7 +80,7 @@ def test_seed1_curve_and_synergy_row_are_unchanged(tmp_path) -> None:
     assert got == pytest.approx([float(v) for v in PINNED_SYNERGY_ROW[1:]], rel=1e-9, abs=1e-12)
 
 
-if __name__ == "__main__":  # print the numbers to pin: python tests/test_pinned_numbers.py
+if __name__ == "__main__":  # print the numbers to pin: python tests/experiments/test_pinned_numbers.py
     import sys
     import tempfile
 

@@ -19,7 +19,7 @@ from motorsynergy.tasks.registry import ENTRY_POINTS, family_class, split_parame
 def test_importing_the_tasks_changes_no_warning_filter() -> None:
     code = ("import warnings, gymnasium, mujoco, numpy\nbefore = list(warnings.filters)\n"
             "import motorsynergy.tasks\nassert warnings.filters == before, warnings.filters[:3]\n")  # fmt: skip
-    src = str(Path(__file__).parents[1] / "src")
+    src = str(Path(__file__).parents[2] / "src")
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, env={"PYTHONPATH": src})
     assert out.returncode == 0, out.stderr
 

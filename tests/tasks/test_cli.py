@@ -87,12 +87,12 @@ def test_docs_worked_example_runs(tmp_path):
     import sys
     from pathlib import Path
 
-    text = (Path(__file__).parents[1] / "docs" / "bodies.md").read_text()
+    text = (Path(__file__).parents[2] / "docs" / "bodies.md").read_text()
     section = text[text.index("## Worked example") :]
     blocks = dict(re.findall(r"```(xml|python|json)\n(.*?)```", section, flags=re.S))
     (tmp_path / "crawler.xml").write_text(blocks["xml"])
     (tmp_path / "agents.json").write_text(blocks["json"])
-    src = str(Path(__file__).parents[1] / "src")
+    src = str(Path(__file__).parents[2] / "src")
     out = subprocess.run([sys.executable, "-c", blocks["python"]], cwd=tmp_path, capture_output=True, text=True,
                          env={"PYTHONPATH": src, "PATH": "/usr/bin:/bin"})  # fmt: skip
     assert out.returncode == 0, out.stderr

@@ -1,6 +1,6 @@
 """Plans and ``motorsynergy reproduce``: the shipped plans hold the papers' runs, bad plans fail clearly,
 the smoke scale runs end to end, a killed reproduce resumes without redoing finished runs, and two jobs never
-share a run folder (the claims' statistics: test_claims.py)."""
+share a run folder (the claims' statistics: experiments/test_claims.py)."""
 
 from __future__ import annotations
 
@@ -21,7 +21,7 @@ from motorsynergy.experiments.cost import JobCost, job_cost, plan_costs
 from motorsynergy.experiments.plan import SHIPPED_PLANS, load_plan
 from motorsynergy.experiments.reproduce import JobResult, Overview, reproduce, select_jobs
 
-ROOT = Path(__file__).resolve().parents[1]
+ROOT = Path(__file__).resolve().parents[2]
 
 
 # ------------------------------------------------------------------------------------------ shipped plans

@@ -8,7 +8,7 @@ import pytest
 from motorsynergy import MotorsynergyError
 from motorsynergy.rollouts import CollectConfig, reset_seeds_for, rollout
 from motorsynergy.rundata import load_rollouts, save_rollouts
-from test_rollouts_support import make_cheetah, mlp_policy, rowwise_policy
+from rollout_helpers import make_cheetah, mlp_policy, rowwise_policy
 
 
 def _single_episode(policy, seed, n_steps, max_steps=1000):

@@ -31,7 +31,7 @@ from motorsynergy.experiments.progress import Progress
 from motorsynergy.experiments.tracking import Tracking
 from motorsynergy.rl.common.config import TrainConfig
 
-ROOT = Path(__file__).resolve().parents[1]
+ROOT = Path(__file__).resolve().parents[2]
 
 
 def _subparser(name: str) -> argparse.ArgumentParser:
