@@ -217,3 +217,26 @@ def test_pca_synergies_are_drawn_with_their_largest_loading_positive():
     big = np.abs(w2).argmax(axis=1)
     assert (w2[np.arange(3), big] > 0).all()
     np.testing.assert_allclose(c2 @ w2, c @ w)  # the reconstruction is unchanged
+
+
+def test_more_components_than_collected_episodes_fail_before_any_training(tmp_path, capsys):
+    plan = tmp_path / "plan.toml"
+    plan.write_text("""[plan]
+name = "few"
+
+[scales.s]
+epochs = 2
+checkpoint_every = 1
+collect = { n_episodes = 5, n_steps = 1000 }
+
+[[runs]]
+name = "arm"
+env_id = "VA4dof-Energy0-v0"
+""")
+    assert main(["plan", str(plan), "--scale", "s", "--no-measure", "--results", str(tmp_path)]) == 2
+    err = capsys.readouterr().err
+    assert "run 'arm' at scale 's'" in err and "asks for 9 spatiotemporal components" in err
+    assert "only 5 episodes" in err and "--episodes 9" in err
+    assert main(["reproduce", str(plan), "--scale", "s", "--results", str(tmp_path)]) == 2
+    assert "asks for 9 spatiotemporal components" in capsys.readouterr().err
+    assert not (tmp_path / "few-s").exists()  # nothing trained, nothing written

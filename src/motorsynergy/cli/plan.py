@@ -39,6 +39,9 @@ def _handler(args: argparse.Namespace) -> int:
         plan.check_scale(scale)
         print(f"\nscale {scale}: {plan.scale_descriptions.get(scale, '')}")
         print(f"  experiment folder {args.results}/{plan.experiment(scale)}")
+        from motorsynergy.experiments.reproduce import check_plan_jobs
+
+        check_plan_jobs(plan.jobs(scale, args.results))  # every stage's settings, before any cost
 
         def measuring(job: object) -> None:
             print(f"  (measuring the speed of {job.config.env_id} {job.config.algo} on this machine ...)",  # type: ignore[attr-defined]

@@ -44,7 +44,7 @@ from motorsynergy.experiments.tracking import Tracking
 from motorsynergy.fileio import folder_lock
 from motorsynergy.rundata import read_run_json, run_dir
 
-__all__ = ["STAGES", "PipelineConfig", "PipelineReport", "epoch_reporter", "run_pipeline"]
+__all__ = ["STAGES", "PipelineConfig", "PipelineReport", "check_before_training", "epoch_reporter", "run_pipeline"]
 
 #: TrainConfig fields that say where and how a run is driven, not what it learns.
 _NOT_LEARNING = frozenset({"seeds", "results", "experiment", "resume", "epochs", "name", "checkpoint_every",
@@ -180,8 +180,14 @@ def _train_stage(config: PipelineConfig, progress: Progress, report: PipelineRep
     tracker.finish()
 
 
-def _check_window_before_training(config: PipelineConfig) -> None:
-    """Refuse, before any training, an analysis window that the rollouts to be collected cannot hold."""
+def check_before_training(config: PipelineConfig) -> None:
+    """Refuse, before any training, analysis settings that the rollouts to be collected cannot serve:
+    a window longer than a rollout, or more spatiotemporal components than episodes analysed.
+
+    Run by every pipeline before its first step, and by ``reproduce`` and ``plan`` for every job of a
+    plan before the first job starts (a bad setting would otherwise surface after hours of training).
+    The message names the agent's actual settings.
+    """
     agent = config.analysis_agent
     if agent is None:
         from motorsynergy.experiments.analyze import GYMNASIUM_AGENTS
@@ -199,8 +205,17 @@ def _check_window_before_training(config: PipelineConfig) -> None:
         return  # no settings known before training; the analyze stage names the missing agent
     from motorsynergy.experiments.analyze import resolve_agent_settings
 
-    check_window_fits(resolve_agent_settings(agent, config.analysis), config.collect.n_steps,
-                      where="--steps / --analysis")
+    settings = resolve_agent_settings(agent, config.analysis)
+    check_window_fits(settings, config.collect.n_steps, where="--steps / --analysis")
+    episodes = min(int(settings.n_episodes), int(config.collect.n_episodes))
+    if int(settings.n_components) > episodes:
+        raise MotorsynergyError(
+            f"the analysis of agent {settings.agent!r} asks for {settings.n_components} spatiotemporal "
+            f"components, but only {episodes} episodes per checkpoint are analysed (collect n_episodes = "
+            f"{config.collect.n_episodes}, analysis n_episodes = {settings.n_episodes}): at most {episodes} exist",
+            where="--episodes / --analysis",
+            fix=f"collect at least {settings.n_components} episodes (--episodes {settings.n_components}), or "
+            f"--analysis '{{\"n_components\": {episodes}}}'")
 
 
 def run_pipeline(config: PipelineConfig, *, progress: Progress | None = None,
@@ -216,7 +231,7 @@ def run_pipeline(config: PipelineConfig, *, progress: Progress | None = None,
     """
     progress = progress or Progress()
     if "train" in config.stages and {"collect", "analyze"} & set(config.stages):
-        _check_window_before_training(config)  # before anything is written or trained
+        check_before_training(config)  # before anything is written or trained
     own_tracking = tracking is None
     if tracking is None:
         from motorsynergy.rl.common.config import config_to_dict

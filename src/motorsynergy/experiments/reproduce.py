@@ -18,6 +18,7 @@ an existing Ray cluster; a lost worker's job is retried elsewhere and resumes fr
 
 from __future__ import annotations
 
+import dataclasses
 import sys
 import time
 from collections.abc import Callable, Sequence
@@ -39,7 +40,7 @@ from motorsynergy.experiments.jobs import (
     select_jobs,
 )
 from motorsynergy.experiments.overview import Overview
-from motorsynergy.experiments.plan import Plan, load_plan, run_slug
+from motorsynergy.experiments.plan import Job, Plan, load_plan, run_slug
 from motorsynergy.experiments.progress import Progress
 
 __all__ = ["JOB_STAGES", "JobResult", "Overview", "ReproduceResult", "find_job", "finish_plan", "job_files",
@@ -119,6 +120,23 @@ def draw_group_figures(plan: Plan, scale: str, results: str | Path) -> list[Path
     return written
 
 
+def check_plan_jobs(jobs: Sequence[Job]) -> None:
+    """:func:`~motorsynergy.experiments.pipeline.check_before_training` for each job, naming the job."""
+    from motorsynergy.experiments.pipeline import check_before_training
+
+    checked: set[str] = set()
+    for job in jobs:
+        key = repr((job.run, job.config.collect, sorted(dict(job.config.analysis).items())))
+        if key in checked:
+            continue  # the seeds of a run share their settings
+        checked.add(key)
+        try:
+            check_before_training(dataclasses.replace(job.config, stages=JOB_STAGES))
+        except MotorsynergyError as exc:
+            raise MotorsynergyError(f"run {job.run!r} at scale {job.scale!r}: {exc.what}", where=exc.where,
+                                    fix=exc.fix) from exc
+
+
 def _vmapped_seeds(plan: Plan, scale: str, asked: bool | None, progress: Progress) -> bool:
     """Whether the seeds of each run train in one process: forced by ``asked``, else the scale's
     ``vmap_seeds`` when a GPU is here; a scale that asks for it on a machine without one falls back
@@ -170,6 +188,7 @@ def reproduce(
     vmapped = _vmapped_seeds(plan, scale, vmap_seeds, Progress(stream))
     all_jobs = plan.jobs(scale, results, vmap_seeds=vmapped)
     selected = select_jobs(all_jobs, only)
+    check_plan_jobs(selected)  # every stage's settings, before the first job trains
     experiment = Path(results) / plan.experiment(scale)
     if int(jobs) < 1:
         raise MotorsynergyError(f"--jobs must be >= 1, got {jobs}", where="--jobs", fix="e.g. --jobs 2")
