@@ -33,10 +33,14 @@ def test_npy_spatiotemporal_with_window_and_align(tmp_path, capsys):
     assert main(args) == 0
     dec = spatiotemporal_synergy(phase_align(DATA[:, 10:60], 1))
     rows = _table(out)
-    assert [r["k"] for r in rows] == ["1", "2", "3", "4", "5", "area"]
-    np.testing.assert_allclose([float(r["r2"]) for r in rows[:-1]], dec.r2("reference"), rtol=1e-12)
-    np.testing.assert_allclose([float(r["vaf"]) for r in rows[:-1]], dec.vaf, rtol=1e-12)
-    assert float(rows[-1]["r2"]) == pytest.approx(dec.area("reference"), rel=1e-12)
+    assert [r["k"] for r in rows] == ["1", "2", "3", "4", "5"]
+    np.testing.assert_allclose([float(r["r2"]) for r in rows], dec.r2("reference"), rtol=1e-12)
+    np.testing.assert_allclose([float(r["vaf"]) for r in rows], dec.vaf, rtol=1e-12)
+    curve = np.genfromtxt(out, delimiter=",", names=True)  # numbers only: no "area" row
+    assert np.isfinite(curve["r2"]).all() and curve["k"].tolist() == [1, 2, 3, 4, 5]
+    (area,) = _table(tmp_path / "out.area.csv")
+    assert float(area["r2"]) == pytest.approx(dec.area("reference"), rel=1e-12)
+    assert float(area["vaf"]) == pytest.approx(dec.area("vaf"), rel=1e-12)
     printed = capsys.readouterr().out
     assert "area = " in printed and "k=5" in printed
 
@@ -53,7 +57,7 @@ def test_csv_with_header_time_and_episode_columns(tmp_path):
     data = np.loadtxt(path, delimiter=",", skiprows=1)
     episodes = [data[data[:, 1] == e][-40:, 2:] for e in range(3)]
     np.testing.assert_allclose(
-        [float(r["r2"]) for r in rows[:-1]], spatial_synergy(np.stack(episodes)).vaf, rtol=1e-12
+        [float(r["r2"]) for r in rows], spatial_synergy(np.stack(episodes)).vaf, rtol=1e-12
     )
 
 
@@ -68,7 +72,7 @@ def test_npz_rollout_file(tmp_path):
     )
     assert main(["synergy", str(path), "--type", "spatial", "-o", str(tmp_path / "o.csv")]) == 0
     expected = analyze_array(np.stack([actions[e, n - 70 : n] for e, n in enumerate(lengths)]), "spatial")
-    np.testing.assert_allclose([float(r["r2"]) for r in _table(tmp_path / "o.csv")[:-1]], expected.vaf, rtol=1e-12)
+    np.testing.assert_allclose([float(r["r2"]) for r in _table(tmp_path / "o.csv")], expected.vaf, rtol=1e-12)
 
 
 @pytest.mark.parametrize(

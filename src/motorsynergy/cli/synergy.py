@@ -153,7 +153,9 @@ def _run(args: argparse.Namespace) -> int:
     count = dec.synergy_count(args.vaf_threshold, args.channel_threshold)
     print(f"  number of synergies: VAF >= {count.vaf_threshold:g}: {_k(count.vaf)}; every channel >= "
           f"{count.channel_threshold:g} too: {_k(count.channel_vaf)}; knee: {_k(count.knee)}")
-    print(f"wrote {out}")
+    from motorsynergy.synergy.tool import area_path
+
+    print(f"wrote {out} (R² by k) and {area_path(out)} (the areas)")
     if args.save_synergies is not None:
         k = args.k if args.k is not None else (count.vaf or dec.n_components)
         found = {v for v in (count.vaf, count.channel_vaf, count.knee) if v is not None}

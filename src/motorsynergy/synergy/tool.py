@@ -45,7 +45,8 @@ __all__ = [
 ]
 
 _IGNORED_CSV_COLUMNS = {"time", "t", "step", "frame"}
-#: Columns of the tool's CSV: one row per k, then a row ``k = "area"``. ``min_channel_vaf`` is the lowest
+#: Columns of the tool's CSV: one row per k (numbers only: ``np.genfromtxt`` reads it; the areas are in a
+#: file of their own, :func:`area_path`). ``min_channel_vaf`` is the lowest
 #: per-channel VAF with k synergies (the per-channel criterion of :mod:`motorsynergy.synergy.criteria`).
 TOOL_COLUMNS = ("k", "r2", "vaf", "r2_reference", "min_channel_vaf")
 #: Arrays of a ``--save-synergies`` file.
@@ -174,18 +175,28 @@ def tool_columns(dec: SynergyDecomposition) -> tuple[str, ...]:
 
 def tool_rows(dec: SynergyDecomposition, definition: Definition) -> list[dict[str, object]]:
     """Rows of :func:`tool_columns`: R² (``definition``), VAF, the reference R² and the lowest channel VAF
-    per k, then the areas (NMF: VAF and the lowest channel VAF only)."""
+    per k (NMF: VAF and the lowest channel VAF only)."""
     r2, vaf, ref = dec.r2(definition), dec.r2("vaf"), dec.r2("reference")
     low = dec.channel_vaf().min(axis=1)
-    rows: list[dict[str, object]] = [
+    return [
         {"k": k, "r2": float(a), "vaf": float(b), "r2_reference": float(c), "min_channel_vaf": float(m)}
         for k, (a, b, c, m) in enumerate(zip(r2, vaf, ref, low, strict=True), start=1)
     ]
-    rows.append(
-        {"k": "area", "r2": dec.area(definition), "vaf": dec.area("vaf"), "r2_reference": dec.area("reference"),
-         "min_channel_vaf": ""}
-    )
-    return rows
+
+
+def area_row(dec: SynergyDecomposition, definition: Definition) -> dict[str, float]:
+    """The areas under the curves of :func:`tool_rows` (section 5 of docs/synergy.md): ``r2`` (the chosen
+    definition), ``vaf`` and ``r2_reference`` for PCA; ``vaf`` for NMF."""
+    if dec.method == "nmf":
+        return {"vaf": dec.area("vaf")}
+    return {"r2": dec.area(definition), "vaf": dec.area("vaf"), "r2_reference": dec.area("reference")}
+
+
+def area_path(table: str | os.PathLike[str]) -> Path:
+    """Where the areas of a tool table go: ``x.spatial.pca.synergy.csv`` -> ``x.spatial.pca.area.csv``."""
+    table = Path(table)
+    stem = table.name.removesuffix(".csv").removesuffix(".synergy")
+    return table.with_name(f"{stem}.area.csv")
 
 
 def save_synergies(
@@ -244,7 +255,7 @@ def synergy_of_file(
     vaf_threshold: float = 0.90,
 ) -> tuple[SynergyDecomposition, Path]:
     """Load ``path``, decompose its window and write the R² table (default ``<file>.<kind>.<method>.synergy.csv``:
-    a PCA run never overwrites an NMF one).
+    a PCA run never overwrites an NMF one) and its areas beside it (:func:`area_path`).
 
     ``definition`` defaults to VAF, the standard for arbitrary data. With ``save``, W, C and the
     reconstruction for ``save_k`` synergies (default: the smallest k with VAF >= ``vaf_threshold``, else K)
@@ -268,6 +279,8 @@ def synergy_of_file(
             )
     columns = tool_columns(dec)
     written = write_csv(target, columns, [{c: row[c] for c in columns} for row in tool_rows(dec, definition)])
+    areas = area_row(dec, definition)
+    write_csv(area_path(target), tuple(areas), [areas])
     if save is not None:
         stop = data.shape[1] if length is None else start + length
         split = bool((nmf_options or {}).get("split", False))
