@@ -240,3 +240,17 @@ env_id = "VA4dof-Energy0-v0"
     assert main(["reproduce", str(plan), "--scale", "s", "--results", str(tmp_path)]) == 2
     assert "asks for 9 spatiotemporal components" in capsys.readouterr().err
     assert not (tmp_path / "few-s").exists()  # nothing trained, nothing written
+
+
+@pytest.mark.parametrize("flag", ["--n-episodes", "--episodes"])
+def test_the_collection_flags_carry_the_config_keys_name(flag):
+    from motorsynergy.cli import build_parser
+    from motorsynergy.cli._training import config_from_args
+    from motorsynergy.cli.run import _options
+    from motorsynergy.experiments import PipelineConfig
+
+    args = build_parser("run").parse_args(["run", "--env", "VA4dof-Energy0-v0", flag, "7", "--n-steps", "300"])
+    values = config_from_args(args, _options(), PipelineConfig, "train")  # the values, by config key
+    assert values["collect"] == {"n_episodes": 7, "n_steps": 300}
+    collect = build_parser("collect").parse_args(["collect", "run-folder", flag, "4"])
+    assert collect.episodes == 4

@@ -68,8 +68,10 @@ def register(subparsers: argparse._SubParsersAction) -> None:
                         help="collect checkpoints whose epoch is a multiple of K (default: all)")
     parser.add_argument("--epochs", type=int, nargs="+", default=None, metavar="E",
                         help="collect exactly these checkpoint epochs instead")
-    parser.add_argument("--episodes", type=int, default=10, help="rollouts per checkpoint (default 10)")
-    parser.add_argument("--steps", type=int, default=1000, help="maximum steps per rollout (default 1000)")
+    parser.add_argument("--n-episodes", "--episodes", dest="episodes", type=int, default=10,
+                        help="rollouts per checkpoint (default 10; the key n_episodes of a config file)")
+    parser.add_argument("--n-steps", "--steps", dest="steps", type=int, default=1000,
+                        help="maximum steps per rollout (default 1000; the key n_steps)")
     parser.add_argument("--seed", type=int, default=1_000_000,
                         help="episode i is reset with seed SEED+i (default 1000000); recorded in each file")
     parser.add_argument("--all-checkpoints", action="store_true",

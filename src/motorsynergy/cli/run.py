@@ -25,9 +25,10 @@ def _options() -> Any:
     from motorsynergy.cli._training import training_options
     from motorsynergy.experiments.config import PipelineConfig
 
+    # the flag is the config key (collect.n_episodes: --n-episodes); the short forms stay as aliases
     return training_options(PipelineConfig, "train", rename={
-        "collect.n_episodes": "episodes", "collect.n_steps": "steps", "collect.seed": "collect-seed"},
-        skip=("log",))
+        "collect.n_episodes": "n-episodes", "collect.n_steps": "n-steps", "collect.seed": "collect-seed"},
+        alias={"collect.n_episodes": "episodes", "collect.n_steps": "steps"}, skip=("log",))
 
 
 def _handler(args: argparse.Namespace) -> int:
