@@ -136,7 +136,8 @@ def test_bars_match_the_summarize_stage(experiment, groups):
     assert td3_va4.get_height() == pytest.approx(float(rows["TD3"]["FSA mean"]), rel=1e-12)
     assert any("no finite value" in n and "n/a" in n for n in figure_notes(fig))
     perf = _main_axes(draw("performance-bars", groups))
-    assert [ax.get_ylabel() for ax in perf] == ["final performance FP", "final FPI = FP/FE", "final energy FE"]
+    assert [ax.get_ylabel() for ax in perf] == ["final performance FP (return)", "final FPI = FP/FE (return/rad)",
+                                                  "final energy FE (rad)"]
     assert perf[2].patches[0].get_height() == pytest.approx(float(rows["SAC"]["FE mean"]), rel=1e-12)
 
 
@@ -144,11 +145,12 @@ def test_asa_vs_p_and_swapped(groups):
     fig = draw("asa-vs-p", groups)
     axes = _main_axes(fig)
     assert [ax.get_ylabel() for ax in axes] == ["range ASA"] * 3
-    assert [ax.get_xlabel() for ax in axes] == ["final performance FP", "final FPI = FP/FE", "final energy FE"]
+    assert [ax.get_xlabel() for ax in axes] == ["final performance FP (return)", "final FPI = FP/FE (return/rad)",
+                                                  "final energy FE (rad)"]
     assert len(axes[0].containers) == 2  # one errorbar series per algorithm
     x_sac = axes[0].get_lines()[0].get_xdata()
     swapped = _main_axes(draw("p-vs-asa", groups))
-    assert swapped[0].get_ylabel() == "final performance FP" and swapped[0].get_xlabel() == "range ASA"
+    assert swapped[0].get_ylabel() == "final performance FP (return)" and swapped[0].get_xlabel() == "range ASA"
     np.testing.assert_allclose(swapped[0].get_lines()[0].get_ydata(), x_sac)
     assert all(c.has_xerr and c.has_yerr for c in axes[0].containers)  # spread on both axes
     # long group names: the points are numbered, the key is the figure's title
@@ -159,7 +161,8 @@ def test_asa_vs_p_and_swapped(groups):
 def test_energy_and_returns_read_progress_csv(groups):
     fig = draw("energy", groups)
     axes = _main_axes(fig)
-    assert [ax.get_ylabel() for ax in axes] == ["performance P", "energy E", "performance-energy PI = P/E"]
+    assert [ax.get_ylabel() for ax in axes] == ["performance P (return)", "energy E (Σ|a||Δθ|, rad)",
+                                                  "performance-energy PI = P/E (return/rad)"]
     assert all(len(ax.get_lines()) == 3 for ax in axes)
     assert len(axes[1].get_lines()[0].get_xdata()) == CHECKPOINTS * EVERY  # every epoch of progress.csv
     assert "progress.csv" in figure_notes(fig)[0]

@@ -41,14 +41,17 @@ __all__ = [
 ]
 
 STEPS = "environment steps"
+#: Axis labels with units: P is an episode return (a sum of rewards, in the task's reward units); E is
+#: the papers' proxy sum of |a_i| |dtheta_i| over the episode, in rad (the action a is dimensionless);
+#: the areas are areas under R² curves (dimensionless).
 LABELS = {
     "SA": "spatiotemporal area SA",
     "Spatial area": "spatial area",
-    "P": "performance P",
-    "PI": "performance-energy PI = P/E",
-    "E": "energy E",
-    "PP": "pure performance PP",
-    "PPI": "PPI = PP/E",
+    "P": "performance P (return)",
+    "PI": "performance-energy PI = P/E (return/rad)",
+    "E": "energy E (Σ|a||Δθ|, rad)",
+    "PP": "pure performance PP (return)",
+    "PPI": "PPI = PP/E (return/rad)",
     "PxPI": "P×PI (0.6 P + 0.4 PI, scaled)",
 }
 

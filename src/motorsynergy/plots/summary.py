@@ -26,11 +26,11 @@ NAMES = {
     "FSA": "final area FSA",
     "DSA": "development DSA",
     "ASA": "range ASA",
-    "FP": "final performance FP",
-    "FPI": "final FPI = FP/FE",
-    "FE": "final energy FE",
-    "FPP": "final pure performance FPP",
-    "FPPI": "final FPPI",
+    "FP": "final performance FP (return)",
+    "FPI": "final FPI = FP/FE (return/rad)",
+    "FE": "final energy FE (rad)",
+    "FPP": "final pure performance FPP (return)",
+    "FPPI": "final FPPI (return/rad)",
 }
 
 
