@@ -235,7 +235,7 @@ def test_tensorboard_event_file_holds_the_rows(tmp_path):
     scalars = _read_events(run / "tensorboard")
     # the step is the env steps (not the epoch), for training and synergy values alike
     assert scalars["train/sps"] == [(1300, 10.0), (1600, 20.0)] and scalars["eval/energy_mean"][0] == (1300, 0.25)
-    assert scalars["synergy/Surface_Area"] == [(1600, 0.5)] and "synergy/P" not in scalars  # NaN left out
+    assert scalars["synergy/SA"] == [(1600, 0.5)] and "synergy/P" not in scalars  # NaN left out; tidy names
 
 
 def test_wandb_offline_writes_its_run_folder(tmp_path, monkeypatch):

@@ -110,7 +110,8 @@ def test_end_to_end_tiny_run_produces_rollouts_and_synergy_tables(trained):
         assert 0.0 <= float(rows[1][7]) <= 5.0  # spatial area over D = 6 components lies in [0, D - 1]
     with open(config.experiment_dir / "summary.csv", newline="") as handle:
         summary = list(csv.DictReader(handle))
-    assert [r["Algorithms"] for r in summary] == ["SAC"]  # no all-NaN row for TD3, which was not run
+    assert [r["algorithm"] for r in summary] == ["SAC"]  # no all-NaN row for TD3, which was not run
+    assert summary[0]["env_id"] == config.env_id
     assert "Corr SA_PI std" in summary[0] and not any(k.startswith("corr") for k in summary[0])
 
 

@@ -109,7 +109,7 @@ def test_tables_configuration_versions_and_video_link(report):
     import csv
 
     with open(root / "summary.csv", newline="") as handle:
-        sac = next(r for r in csv.DictReader(handle) if r["Algorithms"] == "SAC")
+        sac = next(r for r in csv.DictReader(handle) if r["algorithm"] == "SAC")
     assert f"{float(sac['FSA mean']):.4g}" in text
 
 

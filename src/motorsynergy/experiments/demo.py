@@ -111,13 +111,13 @@ def run_demo(
     if summary is not None and summary.is_file():
         with open(summary, newline="") as handle:
             for row in csv.DictReader(handle):
-                if row.get("Algorithms") == "SAC":
+                if row.get("algorithm") == "SAC":
                     progress.emit_line(
                         "demo",
                         "across seeds",
                         "corr(SA, P) {Corr SA_P mean}, corr(SA, E) {Corr SA_E mean}, FSA {FSA mean}, "
                         "DSA {DSA mean}, ASA {ASA mean}".format(
-                            **{k: f"{float(v):.3f}" for k, v in row.items() if k not in ("Agent", "Algorithms")}
+                            **{k: f"{float(v):.3f}" for k, v in row.items() if k not in ("env_id", "algorithm")}
                         ),
                     )
     progress.emit_line("demo", "files", f"runs under {config.experiment_dir}, summary {summary}")

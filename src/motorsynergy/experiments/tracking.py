@@ -14,8 +14,9 @@ What the backends receive:
 * per epoch and seed: the full row of that seed's ``progress.csv`` (``epoch``, ``env_steps``,
   ``train/sps``, ``train/return``, ``eval/return_mean``, ``eval/ori_return_mean`` (P),
   ``eval/energy_mean`` (E), every ``train/<loss>``, ``train/alpha``, ...), numbers only;
-* after the analysis: each row of the run's ``synergy.csv`` as ``synergy/<column>`` (TensorBoard
-  writes spaces as ``_``: ``synergy/Surface_Area``, and leaves NaN values out).
+* after the analysis: each row of the run's ``synergy.csv`` as ``synergy/<name>`` with the names of
+  ``checkpoints.csv`` (``synergy/SA``, ``synergy/spatial_area``, ``synergy/P``, ``synergy/E``, ...;
+  :data:`TIDY_NAMES`); TensorBoard leaves NaN values out.
 
 The step of every value is the number of env steps (warm-up included, as ``progress.csv``'s
 ``env_steps``): a checkpoint's synergy row sits at the env steps of its epoch (read from the run's
@@ -182,7 +183,8 @@ class Tracking:
             epoch = _epoch_of(row)
             if epoch is None or epoch not in steps:
                 continue
-            values = numeric_items({k: v for k, v in row.items() if k != "Checkpoint"}, "synergy/")
+            named = {TIDY_NAMES.get(k, k): v for k, v in row.items() if k != "Checkpoint"}
+            values = numeric_items(named, "synergy/")
             for backend in self.backends:
                 backend.log(run, steps[epoch], values)
             logged += 1
@@ -203,6 +205,11 @@ class Tracking:
     def close(self) -> None:
         for backend in self.backends:
             backend.close()
+
+
+#: synergy.csv's reference column names -> the names of checkpoints.csv and summary_long.csv, used as the
+#: tracking tags (``synergy/SA``, ``synergy/spatial_area``, ...): one naming across tables and trackers.
+TIDY_NAMES = {"Surface Area": "SA", "Spatial area": "spatial_area"}
 
 
 def env_steps_by_epoch(run: Path) -> dict[int, int]:

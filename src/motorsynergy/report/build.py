@@ -202,17 +202,17 @@ def _summary_table(page: _Page, root: Path) -> None:
         page.missing(f"No summary.csv: run `motorsynergy summarize {root}` for the across-seed table.")
         return
     try:
-        table = read_table(path, ("Agent", "Algorithms"))
+        table = read_table(path, ("env_id", "algorithm"))
     except MotorsynergyError as exc:
         page.missing(str(exc))
         return
-    columns = [c for c in SUMMARY_COLUMNS if c in table]
+    columns = [c for c in SUMMARY_COLUMNS if c in table and c not in ("env_id", "algorithm")]  # in the label
     rows = []
-    for i in range(table["Agent"].size):
+    for i in range(table["env_id"].size):
         values = [table[c][i] for c in columns]
         if all(isinstance(v, float) and math.isnan(v) for v in values):
             continue  # an algorithm row with no runs (summary.csv always lists SAC and TD3)
-        rows.append([f"{table['Agent'][i]} {table['Algorithms'][i]}", *values])
+        rows.append([f"{table['env_id'][i]} {table['algorithm'][i]}", *values])
     page.add_table(
         "table-summary",
         ["env id, algorithm", *columns],

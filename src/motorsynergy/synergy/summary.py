@@ -138,7 +138,10 @@ def consistent_name(column: str) -> str:
 
 #: Columns of ``<experiment>/summary.csv`` (ours, not a reference file): ``Agent`` (the env id), then
 #: :data:`POPULATION_COLUMNS` with the correlations spelt one way (:func:`consistent_name`).
-SUMMARY_COLUMNS = ("Agent", *(consistent_name(c) for c in POPULATION_COLUMNS))
+#: ``summary.csv`` (ours): ``env_id`` and ``algorithm`` (the names of ``summary_long.csv``, ``checkpoints.csv``
+#: and TensorBoard; the reference's final_summary.csv calls them ``Agent`` and ``Algorithms``), then the
+#: population columns with one spelling of the correlations.
+SUMMARY_COLUMNS = ("env_id", "algorithm", *(consistent_name(c) for c in POPULATION_COLUMNS[1:]))
 
 
 def pearson(x: Sequence[float], y: Sequence[float]) -> float:
@@ -292,7 +295,8 @@ def summarize_experiment(experiment_dir: str | os.PathLike[str], *, no_div: bool
         write_csv(folder / f"process_all_surface{suffix}.csv", RUN_COLUMNS, run_rows)
         write_csv(folder / f"final_summary{suffix}.csv", POPULATION_COLUMNS, population)
         ran = [row for row in population if groups.get(str(row["Algorithms"]))]  # no all-NaN rows
-        summary_rows += [{"Agent": env_id, **{consistent_name(k): v for k, v in row.items()}} for row in ran]
+        summary_rows += [{"env_id": env_id, "algorithm": row["Algorithms"],
+                          **{consistent_name(k): v for k, v in row.items() if k != "Algorithms"}} for row in ran]
         for a in algos:
             for r in groups.get(a, []):
                 long_rows += [
