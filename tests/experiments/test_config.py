@@ -238,6 +238,20 @@ def test_tensorboard_event_file_holds_the_rows(tmp_path):
     assert scalars["synergy/SA"] == [(1600, 0.5)] and "synergy/P" not in scalars  # NaN left out; tidy names
 
 
+def test_the_tensorboard_viewer_reads_the_event_files(tmp_path):
+    """The viewer of the `tensorboard` extra (its own reader, not ours) sees the scalars at their env steps."""
+    pytest.importorskip("tensorboard", reason="the tensorboard extra is not installed")
+    from tensorboard.backend.event_processing.event_accumulator import EventAccumulator
+
+    run = tmp_path / "exp" / "env" / "sac" / "seed-1"
+    tracking = Tracking(["tensorboard"])
+    tracking.log_epoch(run, {"epoch": 1, "env_steps": 1300, "eval/ori_return_mean": -5.0})
+    tracking.close()
+    events = EventAccumulator(str(run / "tensorboard"))
+    events.Reload()
+    assert [(s.step, s.value) for s in events.Scalars("eval/ori_return_mean")] == [(1300, -5.0)]
+
+
 def test_wandb_offline_writes_its_run_folder(tmp_path, monkeypatch):
     pytest.importorskip("wandb", reason="the wandb extra is not installed (pip install 'motorsynergy[wandb]')")
     monkeypatch.setenv("WANDB_MODE", "offline")
