@@ -24,6 +24,7 @@ pytest.importorskip("motorsynergy.synergy", reason="the synergy layer (issue 2) 
 from motorsynergy import MotorsynergyError
 from motorsynergy.cli import main
 from motorsynergy.experiments import PipelineConfig, Progress, run_pipeline
+from motorsynergy.experiments.manifest import Manifest
 from motorsynergy.rl import SACConfig, TrainConfig
 from motorsynergy.rollouts import CollectConfig, collect_checkpoint
 from motorsynergy.rundata import checkpoint_dir, load_rollouts, rollout_path
@@ -224,3 +225,16 @@ def test_collect_on_an_experiment_skips_runs_without_checkpoints(trained, tmp_pa
     printed = capsys.readouterr().out
     assert "seed-r1  no checkpoints (imported or not trained yet): skipped" in printed
     assert printed.count("(0 collected, 2 already done)") == 2
+
+
+def test_a_run_recorded_before_a_field_existed_is_not_refused(trained, tmp_path):
+    """A version that adds a training field (updates_per_call) must not refuse the runs an older one trained."""
+    config = _copy(trained, tmp_path)
+    for run in config.run_dirs():
+        manifest = Manifest(run)
+        record = manifest.data["train"]["config"]
+        record["config"].pop("updates_per_call")  # as an older version wrote it
+        record["fingerprint"] = "older"
+        manifest.save()
+    report = run_pipeline(config, progress=Progress(None))
+    assert report.trained == []  # nothing retrained, nothing refused

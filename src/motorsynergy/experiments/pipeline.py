@@ -91,6 +91,15 @@ def _learning_part(train_config: Any) -> dict[str, Any]:
 
 
 def _differences(old: Mapping[str, Any], new: Mapping[str, Any]) -> list[str]:
+    """``key: old -> new`` for each learning key that differs. A key the old record lacks is a field added by
+    a later version: it takes the field's default, which keeps the earlier behaviour (``updates_per_call = 1``)."""
+    import dataclasses
+
+    from motorsynergy.rl.common.config import TrainConfig, config_to_dict
+
+    defaults = config_to_dict(TrainConfig())
+    added = {f.name for f in dataclasses.fields(TrainConfig)} - set(old) - _NOT_LEARNING
+    old = {**{k: defaults[k] for k in added if k in defaults}, **old}
     keys = sorted(set(old) | set(new))
     return [f"{k}: {old.get(k)!r} -> {new.get(k)!r}" for k in keys if old.get(k) != new.get(k)]
 
