@@ -195,7 +195,11 @@ def summarize_stage(experiment: str | os.PathLike[str], *, progress: Progress | 
         raise MotorsynergyError(
             "no synergy.csv under this experiment", where=str(experiment), fix="analyse its runs first"
         )
-    wanted = fingerprint("summary", [(p.relative_to(experiment).as_posix(), file_digest(p)) for p in tables])
+    from motorsynergy.synergy.summary import RUN_COLUMNS, SUMMARY_COLUMNS
+
+    # the tables' columns are part of what a summary is made from: a version that renames one redoes it
+    wanted = fingerprint("summary", [(p.relative_to(experiment).as_posix(), file_digest(p)) for p in tables],
+                         list(SUMMARY_COLUMNS), list(RUN_COLUMNS))
     out = experiment / "summary.csv"
 
     def side_outputs() -> list[Path]:

@@ -163,7 +163,7 @@ def synergy_development(groups: Sequence[Group], *, performance: str = "P") -> F
         ]
         ax.set_ylabel(LABELS["SA"], color=color(2))
         right.set_ylabel(LABELS[p_name], color=color(0))
-        third.set_ylabel(LABELS[pi_name], color=color(1))
+        third.set_ylabel(f"{pi_name} = {p_name}/E (return/rad)", color=color(1))  # short: the third axis
         ax.set_title(s.label)
         # below the axes, where it covers no band
         ax.legend(lines, [line.get_label() for line in lines], loc="upper center", bbox_to_anchor=(0.5, -0.22),
