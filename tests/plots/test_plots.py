@@ -161,8 +161,8 @@ def test_asa_vs_p_and_swapped(groups):
 def test_energy_and_returns_read_progress_csv(groups):
     fig = draw("energy", groups)
     axes = _main_axes(fig)
-    assert [ax.get_ylabel() for ax in axes] == ["performance P (return)", "energy E (Σ|a||Δθ|, rad)",
-                                                  "performance-energy PI = P/E (return/rad)"]
+    labels = ["performance P (return)", "energy E (rad)", "PI = P/E (return/rad)"]
+    assert [ax.get_ylabel() for ax in axes] == labels
     assert all(len(ax.get_lines()) == 3 for ax in axes)
     assert len(axes[1].get_lines()[0].get_xdata()) == CHECKPOINTS * EVERY  # every epoch of progress.csv
     assert "progress.csv" in figure_notes(fig)[0]

@@ -283,8 +283,9 @@ def energy_curves(groups: Sequence[Group], *, source: str = "auto") -> Figure:
                 data.append((steps, p, e, p / e))
         for ax, j in zip(axes, (1, 2, 3), strict=True):
             draw_band(ax, [(d[0], d[j]) for d in data], label=s.label, color=color(i))
-    for ax, name in zip(axes, ("P", "E", "PI"), strict=True):
-        ax.set_ylabel(LABELS[name])
+    # short labels: three panels side by side leave little height for a rotated label
+    for ax, label in zip(axes, ("performance P (return)", "energy E (rad)", "PI = P/E (return/rad)"), strict=True):
+        ax.set_ylabel(label)
     shared_legend(fig, axes[0])
     if use_progress:
         add_note(fig, "From each epoch's evaluation episodes (progress.csv).")

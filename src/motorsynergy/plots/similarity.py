@@ -119,7 +119,9 @@ def similarity_over_training(
                      capsize=3, label=s.label)
             bars.plot(np.full(values.size, j), values, "o", color="black", markersize=2.5)
             bars.plot([j - 0.4, j + 0.4], [p95, p95], color="black", linestyle="--", linewidth=1.0)
-        bars.set_xticks(range(len(with_seeds)), [s.label for _, s, _ in with_seeds], rotation=15, ha="right")
+        from motorsynergy.plots.summary import wrap_label
+
+        bars.set_xticks(range(len(with_seeds)), [wrap_label(s.label, 11) for _, s, _ in with_seeds], fontsize=6)
         bars.set_ylabel("seed-to-seed similarity")
         bars.set_title("final checkpoint, pairs of seeds")
         bars.set_ylim(0.0, 1.05)

@@ -89,7 +89,7 @@ def _draw_w(fig: Figure, cell: Any, w: np.ndarray, kind: str, names: Sequence[st
         ax.set_xticks(x, _labels(n, names), rotation=45 if n > 6 else 0, ha="right" if n > 6 else "center",
                       fontsize=7)
         ax.axhline(0.0, color="0.3", lw=0.5)
-    ax.set_title("W: synergies (weight per channel)" if kind != "temporal" else "W: waveforms", fontsize=8)
+    ax.set_title("W: weight per channel" if kind != "temporal" else "W: waveforms", fontsize=8)
     low, high = ax.get_ylim()
     ax.set_ylim(low, high + 0.3 * (high - low))  # room for the legend above the bars
     ax.legend(fontsize=6, ncols=min(k, 4), frameon=False, loc="upper center")
@@ -105,8 +105,8 @@ def _draw_c(ax: Any, c: np.ndarray, kind: str) -> None:
             if c.shape[0] > 1:
                 ax.fill_between(t, mean[:, i] - std[:, i], mean[:, i] + std[:, i], color=color(i), alpha=0.2, lw=0)
         ax.set_xlabel("step")
-        ax.set_title("C: activation over time" + (f" (mean ± sd of {c.shape[0]} episodes)" if c.shape[0] > 1
-                                                  else ""), fontsize=8)
+        ax.set_title("C over time" + (f" (mean ± sd, {c.shape[0]} episodes)" if c.shape[0] > 1 else ""),
+                     fontsize=8)
     else:  # spatiotemporal (episodes, k) or temporal (episodes, joints, k): amplitude per episode
         values = c if c.ndim == 2 else c.mean(axis=1)
         x = np.arange(values.shape[0])
@@ -126,7 +126,7 @@ def _draw_vaf(ax: Any, vaf: np.ndarray, k: int) -> None:
     ax.axhline(0.9, color="0.5", lw=0.6, ls="--")
     ax.text(n[-1], 0.9, "90 %", fontsize=6, ha="right", va="bottom", color="0.4")
     ax.plot([k], [vaf[k - 1]], "o", color=color(0), ms=7, mfc="none", mew=1.5, label=f"k = {k}")
-    ax.set_xticks(n)
+    ax.set_xticks(n if n.size <= 10 else n[::2])
     ax.set_ylim(min(0.0, float(vaf.min())), 1.02)
     ax.set_xlabel("number of synergies")
     ax.set_ylabel("VAF")
