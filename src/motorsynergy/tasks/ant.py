@@ -9,11 +9,14 @@ import numpy as np
 
 from motorsynergy import infokeys as keys
 from motorsynergy.errors import MotorsynergyError
+from motorsynergy.tasks import terms
 from motorsynergy.tasks.base import BodyEnv, Reward, add_marker
 from motorsynergy.tasks.energy import cost_of_transport, energy_and_work
 
 __all__ = ["AntEnv"]
 
+#: The squat ant's contact term rewards the number of contacts (reference sign: +weight * count).
+_CONTACT_COUNT = terms.RewardTerm(keys.REWARD_CONTACT, "contact_cost_weight", +1.0)
 _UNHEALTHY_PENALTY = 5.0  # subtracted per step while the torso leaves the healthy band (no termination)
 
 
@@ -178,31 +181,22 @@ class AntEnv(BodyEnv):
         z = self.root_height()
         healthy = self.healthy_z_range[0] <= z <= self.healthy_z_range[1]
 
-        reward_ctrl = -self.ctrl_cost_weight * float(a @ a)
-        reward_survive = 0.0 if healthy else -_UNHEALTHY_PENALTY
+        ctrl = float(a @ a)
+        survive = 0.0 if healthy else -_UNHEALTHY_PENALTY
         energy, work = energy_and_work(a, dtheta, self._abs_gear)
-        reward_energy = -self.energy_weight * energy
         info: dict[str, Any] = {keys.X_POSITION: x_after, keys.FORWARD_VELOCITY: velocity}
+        # the reward terms (tasks/terms.py), summed in this order, then energy
         if self._squat:
             mujoco.mj_kinematics(self.model, d)  # torso frame of the new state
             distance = float(np.linalg.norm(d.xpos[self._torso] - self._target))  # before the toggle
             h = abs(1.0 - float(d.xmat[self._torso, 6:9].sum()))
-            reward_dist = -self.distance_reward_weight * distance
-            reward_contact = self.contact_cost_weight * float(np.count_nonzero(forces))
-            reward_level = -self.horizontal_penalty_weight * h
-            ori = reward_dist + reward_ctrl + reward_contact + reward_level + reward_survive
-            info.update({keys.PURE_DIST: -distance, keys.REWARD_DIST: reward_dist, keys.REWARD_CTRL: reward_ctrl,
-                         keys.REWARD_CONTACT: reward_contact, keys.REWARD_LEVEL: reward_level})  # fmt: skip
+            info[keys.PURE_DIST] = -distance
+            raws = [(terms.DIST, distance), (terms.CTRL, ctrl), (_CONTACT_COUNT, float(np.count_nonzero(forces))),
+                    (terms.LEVEL, h), (terms.SURVIVE, survive)]
         else:
-            reward_forward = self.forward_reward_weight * velocity
-            reward_contact = -self.contact_cost_weight * float((forces * forces).sum())
-            ori = reward_forward + reward_ctrl + reward_contact + reward_survive
-            info.update({keys.REWARD_FORWARD: reward_forward, keys.REWARD_CTRL: reward_ctrl,
-                         keys.REWARD_CONTACT: reward_contact})  # fmt: skip
-        reward = ori + reward_energy
-        info[keys.REWARD_SURVIVE] = reward_survive
-        info[keys.REWARD_ENERGY] = reward_energy
-        info[keys.ORI_REWARD] = ori
+            raws = [(terms.FORWARD, velocity), (terms.CTRL, ctrl), (terms.CONTACT, float((forces * forces).sum())),
+                    (terms.SURVIVE, survive)]
+        reward = terms.sum_terms(self, [*raws, (terms.ENERGY, energy)], info)
         info[keys.ENERGY] = energy
         info[keys.ENERGY_WORK] = work
         if not self._squat:

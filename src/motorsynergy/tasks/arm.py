@@ -10,6 +10,7 @@ import numpy as np
 
 from motorsynergy import infokeys as keys
 from motorsynergy.errors import MotorsynergyError
+from motorsynergy.tasks import terms
 from motorsynergy.tasks.base import BodyEnv, Reward
 from motorsynergy.tasks.energy import energy_and_work
 from motorsynergy.tasks.targets import (
@@ -182,26 +183,18 @@ class ArmEnv(BodyEnv):
         distance = self._distance
         mujoco.mj_kinematics(self.model, self.data)  # fingertip of the new state, for the observation
         sq = a * a
-        reward_dist = -self.distance_reward_weight * distance
         energy, work = energy_and_work(a, dtheta, self._abs_gear)
-        reward_energy = -self.energy_weight * energy
         info: dict[str, Any] = {keys.X_POSITION: float(self.fingertip_position()[0]), keys.DISTANCE: distance,
-                                keys.PURE_DIST: -distance, keys.REWARD_DIST: reward_dist}  # fmt: skip
+                                keys.PURE_DIST: -distance}  # fmt: skip
+        # the reward terms (tasks/terms.py): P = dist + (shoulder + wrist | ctrl); then min effort and energy
+        raws = [(terms.DIST, distance)]
         if self._segment_terms:
-            reward_shoulder = -self.shoulder_cost_weight * float(sq[self._shoulder].sum())
-            reward_wrist = -self.wrist_cost_weight * float(sq[self._wrist].sum())
-            ori = reward_dist + reward_shoulder + reward_wrist
-            info[keys.REWARD_SHOULDER] = reward_shoulder
-            info[keys.REWARD_WRIST] = reward_wrist
+            raws += [(terms.SHOULDER, float(sq[self._shoulder].sum())),
+                     (terms.WRIST, float(sq[self._wrist].sum()))]
         else:
-            reward_ctrl = -self.ctrl_cost_weight * float(sq.sum())
-            ori = reward_dist + reward_ctrl
-            info[keys.REWARD_CTRL] = reward_ctrl
-        reward_min_effort = -self.min_effort_weight * float(sq.sum())
-        reward = ori + reward_min_effort + reward_energy
-        info[keys.REWARD_MIN_EFFORT] = reward_min_effort
-        info[keys.REWARD_ENERGY] = reward_energy
-        info[keys.ORI_REWARD] = ori
+            raws.append((terms.CTRL, float(sq.sum())))
+        raws += [(terms.MIN_EFFORT, float(sq.sum())), (terms.ENERGY, energy)]
+        reward = terms.sum_terms(self, raws, info)
         info[keys.ENERGY] = energy
         info[keys.ENERGY_WORK] = work
         return reward, info

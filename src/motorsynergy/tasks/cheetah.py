@@ -15,6 +15,7 @@ import numpy as np
 
 from motorsynergy import infokeys as keys
 from motorsynergy.errors import MotorsynergyError
+from motorsynergy.tasks import terms
 from motorsynergy.tasks.base import BodyEnv, Reward
 from motorsynergy.tasks.energy import cost_of_transport, energy_and_work
 from motorsynergy.tasks.gait import GAITS, HARD_GAITS, couple, soft_gait_residual
@@ -199,20 +200,11 @@ class CheetahEnv(BodyEnv):
         velocity = (x_after - self._x_before) / self.dt
         run = velocity if self.target_speed is None else -abs(velocity - self.target_speed)
 
-        # The signed reward terms, summed in info order.
-        reward_forward = self.forward_reward_weight * run
-        reward_ctrl = -self.ctrl_cost_weight * float(applied @ applied)
+        # The reward terms (tasks/terms.py), summed in this order: P = forward + ctrl (+ contact + gait).
         energy, work = energy_and_work(applied, dtheta, self._abs_gear)
-        reward_energy = -self.energy_weight * energy
         self._work_sum += work
-        info: dict[str, Any] = {
-            keys.X_POSITION: x_after,
-            keys.FORWARD_TERM: run,
-            keys.FORWARD_VELOCITY: velocity,
-            keys.REWARD_FORWARD: reward_forward,
-            keys.REWARD_CTRL: reward_ctrl,
-        }
-        ori = reward_forward + reward_ctrl
+        info: dict[str, Any] = {keys.X_POSITION: x_after, keys.FORWARD_TERM: run, keys.FORWARD_VELOCITY: velocity}
+        raws = [(terms.FORWARD, run), (terms.CTRL, float(applied @ applied))]
         if self._full_terms:
             contact = 0.0
             if self.contact_cost_weight != 0.0 and self._physical_contacts:
@@ -221,14 +213,8 @@ class CheetahEnv(BodyEnv):
             gait_term = 0.0
             if self._soft_gait:
                 gait_term = soft_gait_residual(action, self.gait, self.soft_gait_target, self.soft_gait_target2)
-            reward_contact = -self.contact_cost_weight * contact
-            reward_gait = -self.soft_gait_penalty_weight * gait_term
-            info[keys.REWARD_CONTACT] = reward_contact
-            info[keys.REWARD_GAIT] = reward_gait
-            ori = ori + reward_contact + reward_gait
-        reward = ori + reward_energy
-        info[keys.REWARD_ENERGY] = reward_energy
-        info[keys.ORI_REWARD] = ori
+            raws += [(terms.CONTACT, contact), (terms.GAIT, gait_term)]
+        reward = terms.sum_terms(self, [*raws, (terms.ENERGY, energy)], info)
         info[keys.ENERGY] = energy
         info[keys.ENERGY_WORK] = work
         info[keys.COST_OF_TRANSPORT] = cost_of_transport(

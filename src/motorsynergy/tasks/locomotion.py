@@ -18,6 +18,7 @@ import numpy as np
 
 from motorsynergy import infokeys as keys
 from motorsynergy.errors import MotorsynergyError
+from motorsynergy.tasks import terms
 from motorsynergy.tasks.base import BodyEnv, Reward
 from motorsynergy.tasks.energy import cost_of_transport, energy_and_work
 
@@ -26,6 +27,9 @@ __all__ = ["OBSERVATIONS", "LocomotionEnv"]
 #: Observation layouts of gym's v3 classes (``observation=``).
 OBSERVATIONS = ("planar", "contact", "humanoid")
 _QVEL_CLIP = 10.0  # the planar walker's observation clips qvel to ±10
+
+#: Gymnasium's clipped contact cost, -min(w * |f|², max): its value is computed in the step.
+_CLIPPED_CONTACT = terms.RewardTerm(keys.REWARD_CONTACT, None)
 
 
 class LocomotionEnv(BodyEnv):
@@ -198,30 +202,23 @@ class LocomotionEnv(BodyEnv):
         healthy = self.is_healthy()
         self._fell = self.terminate_when_unhealthy and not healthy
         f = self._external_forces()
-        reward_forward = self.forward_reward_weight * velocity
-        reward_survive = self.healthy_reward if (healthy or self.terminate_when_unhealthy) else 0.0
-        reward_ctrl = -self.ctrl_cost_weight * float(applied @ applied)
-        reward_contact = -min(self.contact_cost_weight * float((f * f).sum()), self.contact_cost_max)
+        survive = self.healthy_reward if (healthy or self.terminate_when_unhealthy) else 0.0
+        contact = -min(self.contact_cost_weight * float((f * f).sum()), self.contact_cost_max)  # clipped cost
         energy, work = energy_and_work(applied, dtheta, self._abs_gear)
-        reward_energy = -self.energy_weight * energy
         self._work_sum += work
-        ori = reward_forward + reward_survive + reward_ctrl + reward_contact
-        info: dict[str, Any] = {
-            keys.X_POSITION: x_after,
-            keys.FORWARD_VELOCITY: velocity,
-            keys.REWARD_FORWARD: reward_forward,
-            keys.REWARD_SURVIVE: reward_survive,
-            keys.REWARD_CTRL: reward_ctrl,
-            keys.REWARD_CONTACT: reward_contact,
-            keys.REWARD_ENERGY: reward_energy,
-            keys.ORI_REWARD: ori,
+        info: dict[str, Any] = {keys.X_POSITION: x_after, keys.FORWARD_VELOCITY: velocity}
+        # the reward terms (tasks/terms.py): P = forward + survive + ctrl + contact, then energy
+        raws = [(terms.FORWARD, velocity), (terms.SURVIVE, survive), (terms.CTRL, float(applied @ applied)),
+                (_CLIPPED_CONTACT, contact), (terms.ENERGY, energy)]
+        reward = terms.sum_terms(self, raws, info)
+        info.update({
             keys.ENERGY: energy,
             keys.ENERGY_WORK: work,
             keys.COST_OF_TRANSPORT: cost_of_transport(
                 self._work_sum, x_after - self._x_reset, self.total_mass, self.gravity
             ),
-        }
-        return ori + reward_energy, info
+        })
+        return reward, info
 
     def _terminated(self) -> bool:
         return self._fell

@@ -9,6 +9,7 @@ import mujoco
 import numpy as np
 
 from motorsynergy import infokeys as keys
+from motorsynergy.tasks import terms
 from motorsynergy.tasks.base import BodyEnv, Reward, add_marker
 from motorsynergy.tasks.energy import energy_squat, mechanical_work
 
@@ -136,28 +137,16 @@ class SquatEnv(BodyEnv):
         distance = abs(z_torso - self._z_target)  # target from before the toggle
         healthy = self.healthy_z_range[0] <= z_head <= self.healthy_z_range[1]
 
-        reward_dist = -self.distance_reward_weight * distance
-        reward_ctrl = -self.ctrl_cost_weight * float(a @ a)
-        reward_level = -self.horizontal_penalty_weight * h
-        reward_survive = 0.0 if healthy else -_UNHEALTHY_PENALTY
+        survive = 0.0 if healthy else -_UNHEALTHY_PENALTY
         energy = energy_squat(dtheta)
-        reward_energy = -self.energy_weight * energy
-        ori = reward_dist + reward_ctrl + reward_level + reward_survive
-        reward = ori + reward_energy
-        info = {
-            keys.X_POSITION: self.forward_position(),
-            keys.Z_TORSO: z_torso,
-            keys.Z_TARGET: self._z_target,
-            keys.PURE_DIST: -distance,
-            keys.REWARD_DIST: reward_dist,
-            keys.REWARD_CTRL: reward_ctrl,
-            keys.REWARD_LEVEL: reward_level,
-            keys.REWARD_SURVIVE: reward_survive,
-            keys.REWARD_ENERGY: reward_energy,
-            keys.ORI_REWARD: ori,
-            keys.ENERGY: energy,
-            keys.ENERGY_WORK: mechanical_work(self._gear, a, dtheta),
-        }
+        info = {keys.X_POSITION: self.forward_position(), keys.Z_TORSO: z_torso, keys.Z_TARGET: self._z_target,
+                keys.PURE_DIST: -distance}
+        # the reward terms (tasks/terms.py): P = dist + ctrl + level + survive, then energy
+        raws = [(terms.DIST, distance), (terms.CTRL, float(a @ a)), (terms.LEVEL, h), (terms.SURVIVE, survive),
+                (terms.ENERGY, energy)]
+        reward = terms.sum_terms(self, raws, info)
+        info[keys.ENERGY] = energy
+        info[keys.ENERGY_WORK] = mechanical_work(self._gear, a, dtheta)
         return reward, info
 
     def _post_step(self) -> None:
