@@ -215,6 +215,7 @@ def test_plan_costs_use_the_cache_without_measuring(tmp_path, monkeypatch):
                           "--no-measure"], capture_output=True, text=True, env={**os.environ,
                           "XDG_CACHE_HOME": str(tmp_path / "cache")}, check=True).stdout
     assert "7 runs, 21 jobs, 630,000 training env steps" in out and "no measured speed" in out
+    assert "CPU: unknown" in out and "0.00 h" not in out  # no sum over the measured part posing as the cost
 
 
 def test_overview_counts_and_estimates(tmp_path):

@@ -65,10 +65,12 @@ def _handler(args: argparse.Namespace) -> int:
         core_hours = sum(known) / 3600
         print(f"  total: {len(by_run)} runs, {len(costs)} jobs, {steps:,} training env steps, "
               f"{sum(c.rollout_steps for c in costs):,} rollout steps, {_gb(sum(c.disk_bytes for c in costs))}")
-        if len(known) < len(costs):
-            print(f"  {len(costs) - len(known)} job(s) have no measured speed (run without --no-measure)")
-        print(f"  CPU: {core_hours:.2f} core-hours; with --jobs {args.jobs}: about "
-              f"{core_hours / args.jobs:.2f} h wall on this machine (one single-threaded process per job)")
+        if len(known) < len(costs):  # a sum over some jobs is not the plan's cost: say so, print none
+            print(f"  CPU: unknown: {len(costs) - len(known)} of {len(costs)} job(s) have no measured speed "
+                  "(run without --no-measure)")
+        else:
+            print(f"  CPU: {core_hours:.2f} core-hours; with --jobs {args.jobs}: about "
+                  f"{core_hours / args.jobs:.2f} h wall on this machine (one single-threaded process per job)")
         if args.gpu_speed:
             gpu_hours = sum(items[0].env_steps for items in by_run.values()) / args.gpu_speed / 3600
             gpu = f"about {gpu_hours:.2f} h at {args.gpu_speed:g} steps/s per vmapped process, runs in turn"
