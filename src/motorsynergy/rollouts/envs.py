@@ -1,10 +1,10 @@
 """Build the environment a checkpoint was trained on, and read what analysis needs from it.
 
-Every env is built by :func:`motorsynergy.tasks.make`, the one env resolver that training uses
-too: motorsynergy ids (``"HalfCheetah-Energy0-v0"``, ...), family names with overrides, and any
-id already in Gymnasium's registry (``"HalfCheetah-v5"``). Plain Gymnasium envs carry no
-``task_info``: their episode statistics need ``ori_reward`` and
-  ``energy`` info terms, which plain Gymnasium envs lack (then no statistics are stored).
+Every env is built by the one env factory, :func:`motorsynergy.rl.common.envs.make_env`, which training
+uses too (``motorsynergy.tasks.make``: motorsynergy ids such as ``"HalfCheetah-Energy0-v0"``, family names
+with overrides, and any id in Gymnasium's registry such as ``"HalfCheetah-v5"``). Plain Gymnasium envs
+carry no ``task_info``, and their episode statistics need the ``ori_reward`` and ``energy`` info terms
+they lack (then no statistics are stored).
 """
 
 from __future__ import annotations
@@ -14,8 +14,6 @@ from dataclasses import dataclass
 from typing import Any
 
 import gymnasium
-
-from motorsynergy.errors import MotorsynergyError
 
 __all__ = ["TaskMetadata", "make_env", "task_metadata"]
 
@@ -32,23 +30,11 @@ class TaskMetadata:
 
 
 def make_env(env_id: str, env_kwargs: Mapping[str, Any] | None = None) -> gymnasium.Env:
-    """Build ``env_id`` with ``env_kwargs``: a Gymnasium id directly, anything else through ``motorsynergy.tasks``.
+    """The one env factory, :func:`motorsynergy.rl.common.envs.make_env` (``tasks.make``, then Gymnasium;
+    the spaces checked): rollouts build exactly the env that training built from the same id and kwargs."""
+    from motorsynergy.rl.common.envs import make_env as make
 
-    Raises
-    ------
-    MotorsynergyError
-        When the id is neither registered in Gymnasium nor known to ``motorsynergy.tasks``.
-    """
-    kwargs = dict(env_kwargs or {})
-    try:
-        from motorsynergy.tasks import make
-    except ImportError as exc:  # the tasks layer is part of the package; this means a broken install
-        raise MotorsynergyError(
-            f"env id {env_id!r} is not a Gymnasium id and motorsynergy.tasks cannot be imported ({exc})",
-            where="env_id",
-            fix="reinstall motorsynergy, or use a Gymnasium id such as 'HalfCheetah-v5'",
-        ) from exc
-    return make(env_id, **kwargs)
+    return make(env_id, dict(env_kwargs or {}))
 
 
 def task_metadata(env: gymnasium.Env) -> TaskMetadata:
