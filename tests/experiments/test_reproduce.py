@@ -413,3 +413,14 @@ def test_a_vmapped_job_trains_every_seed_of_its_run_in_one_process(tmp_path):
     assert (experiment / "summary.csv").is_file() and (experiment / "report.html").is_file()
     again = reproduce(path, "gpu", results=tmp_path, stream=io.StringIO(), vmap_seeds=True)
     assert [r.skipped for r in again.results] == [True]  # finished: no process started again
+
+
+def test_jobs_auto_measures_real_processes_side_by_side(tmp_path):
+    """The real measurement: 1 and 2 training processes of a tiny plan started together (no mock)."""
+    from motorsynergy.experiments.concurrency import measure_concurrency
+
+    plan = load_plan(_plan(tmp_path, VMAPPED))
+    job = plan.jobs("gpu", tmp_path)[0]
+    entry = measure_concurrency(plan, job, cores=2, steps=100)
+    assert set(entry["rates"]) == {"1", "2"} and all(r > 0 for r in entry["rates"].values())
+    assert entry["best"] in (1, 2)

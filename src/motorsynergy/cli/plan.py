@@ -48,6 +48,19 @@ def _handler(args: argparse.Namespace) -> int:
                   flush=True)
 
         costs = plan_costs(plan, scale, args.results, measure=not args.no_measure, on_measure=measuring)
+        jobs, speedup = args.jobs, None
+        if jobs == "auto":
+            from motorsynergy.experiments.concurrency import choose_jobs, describe
+
+            def measuring_jobs(job: object) -> None:
+                print("  (measuring how many jobs side by side are fastest here, about a minute per count ...)",
+                      flush=True)
+
+            jobs, entry = choose_jobs(plan, scale, args.results, measure=not args.no_measure,
+                                      on_measure=measuring_jobs)
+            print(f"  {describe(jobs, entry)}")
+            if entry is not None:  # N jobs are not always N times as fast: use the measured aggregate
+                speedup = float(entry["rates"][str(jobs)]) / float(entry["rates"]["1"])
         by_run: dict[str, list] = {}
         for cost in costs:
             by_run.setdefault(cost.job.run, []).append(cost)
@@ -69,8 +82,11 @@ def _handler(args: argparse.Namespace) -> int:
             print(f"  CPU: unknown: {len(costs) - len(known)} of {len(costs)} job(s) have no measured speed "
                   "(run without --no-measure)")
         else:
-            print(f"  CPU: {core_hours:.2f} core-hours; with --jobs {args.jobs}: about "
-                  f"{core_hours / args.jobs:.2f} h wall on this machine (one single-threaded process per job)")
+            parallel = speedup if speedup is not None else jobs
+            how = (f"measured {speedup:.2f}x one job" if speedup is not None
+                   else "one single-threaded process per job")
+            print(f"  CPU: {core_hours:.2f} core-hours; with --jobs {jobs}: about "
+                  f"{core_hours / parallel:.2f} h wall on this machine ({how})")
         if args.gpu_speed:
             gpu_hours = sum(items[0].env_steps for items in by_run.values()) / args.gpu_speed / 3600
             gpu = f"about {gpu_hours:.2f} h at {args.gpu_speed:g} steps/s per vmapped process, runs in turn"
@@ -103,7 +119,11 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     parser.add_argument("plan", help="paper1, paper2, paper3, or a plan TOML file (docs/reproducing.md)")
     parser.add_argument("--scale", default=None, help="one scale (default: every scale of the plan)")
     parser.add_argument("--results", default="results", help="results root (default results)")
-    parser.add_argument("--jobs", type=int, default=2, help="processes side by side for the wall time (default 2)")
+    from motorsynergy.experiments.concurrency import jobs_argument
+
+    parser.add_argument("--jobs", type=jobs_argument, default=2,
+                        help="processes side by side for the wall time (default 2), or 'auto': the number "
+                        "measured fastest on this machine (measured once, then cached)")
     parser.add_argument("--no-measure", action="store_true",
                         help="do not measure speeds; use the cached ones only")
     parser.add_argument("--gpu-speed", type=float, default=None, metavar="STEPS_PER_S",

@@ -22,6 +22,20 @@ def _handler(args: argparse.Namespace) -> int:
 
     from motorsynergy.experiments.reproduce import reproduce
 
+    if args.jobs == "auto":
+        from motorsynergy.experiments.concurrency import choose_jobs, describe
+        from motorsynergy.experiments.plan import load_plan
+        from motorsynergy.rollouts.dispatch import prefer_single_threaded_xla
+
+        prefer_single_threaded_xla()
+        plan = load_plan(args.plan)
+
+        def measuring(job: object) -> None:
+            print(f"measuring how many jobs side by side are fastest here ({job.run}, about a minute per "  # type: ignore[attr-defined]
+                  "count) ...", flush=True)
+
+        args.jobs, entry = choose_jobs(plan, args.scale, args.results, on_measure=measuring)
+        print(describe(args.jobs, entry), flush=True)
     try:
         result = reproduce(args.plan, args.scale, results=args.results, jobs=args.jobs, executor=args.executor,
                            address=args.address, only=args.only or (), stream=sys.stdout,
@@ -44,7 +58,11 @@ def register(subparsers: argparse._SubParsersAction) -> None:
                                    description=_DESCRIPTION)
     parser.add_argument("plan", help="paper1, paper2, paper3, or a plan TOML file (docs/reproducing.md)")
     parser.add_argument("--scale", required=True, help="smoke, quick, paper, or a scale of the plan file")
-    parser.add_argument("--jobs", type=int, default=1, help="processes side by side (default 1; one per core)")
+    from motorsynergy.experiments.concurrency import jobs_argument
+
+    parser.add_argument("--jobs", type=jobs_argument, default=1,
+                        help="processes side by side (default 1), or 'auto': the number measured fastest on "
+                        "this machine (cached; one-job-per-core is not always fastest: docs/reproducing.md)")
     parser.add_argument("--results", default="results", help="results root (default results)")
     parser.add_argument("--executor", choices=("local", "ray"), default="local",
                         help="local subprocesses (default) or tasks on a Ray cluster")
