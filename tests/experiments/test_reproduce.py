@@ -323,6 +323,7 @@ def test_smoke_plan_runs_end_to_end(smoke):
     claims = (experiment / "claims.md").read_text()
     assert "| synergy rises with performance (primary) | HC |" in claims
     assert "**too few runs**" in claims  # 2 short epochs: nothing after 15 000 steps, no verdict
+    assert "quick" not in claims.lower()  # the smoke claims name their own scale only
     assert (experiment / "groups" / "sac-vs-td3-halfcheetah" / "synergy-bars.png").is_file()
 
 
