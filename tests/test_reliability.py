@@ -424,7 +424,7 @@ def test_experiment_outside_results_is_refused(tmp_path, capsys) -> None:
 
 
 def test_import_legacy_refuses_to_overwrite_unless_forced(tmp_path, capsys) -> None:
-    from test_synergy_legacy import write_reference_dataset
+    from legacy_helpers import write_reference_dataset
 
     root, _ = write_reference_dataset(tmp_path)
     argv = ["import-legacy", str(root), "--out", str(tmp_path / "res")]
