@@ -91,9 +91,9 @@ def joint_labels(run: Run, n_joints: int, joint_names: Sequence[str] | None = No
     return names if len(names) == n_joints else [f"joint {d + 1}" for d in range(n_joints)]
 
 
-#: A component explaining less than this share of the variance is drawn as "no variance", not as its
-#: (arbitrary, noise-like) loadings: the data had fewer independent directions than components.
-_NO_VARIANCE = 1e-9
+#: A component explaining less than this share of the variance (0.1 %) is marked, not drawn: its loadings
+#: are arbitrary, noise-like directions (the data had fewer independent directions than components).
+_NO_VARIANCE = 1e-3
 
 
 def oriented_factors(dec: Any, n: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -119,8 +119,16 @@ def oriented_factors(dec: Any, n: int) -> tuple[np.ndarray, np.ndarray, np.ndarr
     return w, c, share
 
 
+def _percent(share: float) -> str:
+    """``69%``; below 1 % one decimal (``0.3%``); below :data:`_NO_VARIANCE` ``<0.1%``."""
+    if share < _NO_VARIANCE:
+        return "<0.1%"
+    return f"{100 * share:.0f}%" if share >= 0.01 else f"{100 * share:.1f}%"
+
+
 def _no_variance(ax: Any) -> None:
-    ax.text(0.5, 0.5, "0 % of variance:\nno synergy here", transform=ax.transAxes, ha="center", va="center",
+    ax.text(0.5, 0.5, "under 0.1 % of variance:\nno synergy here", transform=ax.transAxes, ha="center",
+            va="center",
             fontsize=6.5, color="0.4")
 
 
@@ -155,7 +163,7 @@ def spatial_components(
         ax.invert_yaxis()
         ax.set_xlim(-1, 1)
         ax.axvline(0, color="0.3", linewidth=0.6)
-        ax.set_title(f"W{k + 1} ({100 * gain:.0f}% of variance)")
+        ax.set_title(f"W{k + 1} ({_percent(gain)} of variance)")
         ax.set_xlabel("loading")
     fig.suptitle(_title(run, result), fontsize=8)
     return fig
@@ -191,7 +199,7 @@ def spatiotemporal_components(
             ax.grid(False)
             if k == 0:
                 ax.set_ylabel(names[d], rotation=0, ha="right", va="center")
-        grid[0, k].set_title(f"W{k + 1} ({100 * share[k]:.0f}%)")
+        grid[0, k].set_title(f"W{k + 1} ({_percent(share[k])})")
         grid[-1, k].set_xlabel("step")
     fig.suptitle(_title(run, result) + " (window steps, phase-aligned)", fontsize=8)
     return fig
