@@ -31,16 +31,16 @@ JOBS_MODEL = 1
 
 #: The child process: trains STEPS env steps of a job's learner shape and prints its wall seconds.
 _CHILD = """\
-import json, sys, tempfile, time, dataclasses
+import json, sys, time, dataclasses
 from motorsynergy.rollouts.dispatch import prefer_single_threaded_xla, use_compilation_cache
 prefer_single_threaded_xla(); use_compilation_cache()
 from motorsynergy.experiments.plan import load_plan
 from motorsynergy.experiments.jobs import find_job
 from motorsynergy.rl import Trainer
-plan_path, scale, run, seed, steps = sys.argv[1:6]
-job = find_job(load_plan(plan_path).jobs(scale, tempfile.mkdtemp()), run, int(seed))
+plan_path, scale, run, seed, steps, results = sys.argv[1:7]
+job = find_job(load_plan(plan_path).jobs(scale, results), run, int(seed))
 train = dataclasses.replace(job.config.train, seeds=(int(seed),), epochs=1, eval_episodes=0,
-                            results=tempfile.mkdtemp(), experiment="jobs", warmup_steps=300, resume=False)
+                            results=results, experiment="jobs", warmup_steps=300, resume=False)
 trainer = Trainer(train)
 trainer.collector.warmup(300)
 trainer.collector.learn(50, trainer.seed_batch)  # the compile
@@ -64,10 +64,11 @@ def _run_together(plan: Plan, job: Job, n: int, steps: int) -> float:
     """Aggregate env-steps/s of wall time of ``n`` processes training ``steps`` each, started together."""
     from motorsynergy.experiments.jobs import worker_env
 
-    argv = [sys.executable, "-c", _CHILD, str(plan.path), job.scale, job.run, str(job.seed), str(steps)]
-    with tempfile.TemporaryDirectory():
-        children = [subprocess.Popen(argv, stdin=subprocess.PIPE, stdout=subprocess.PIPE, text=True,
-                                     env=worker_env()) for _ in range(n)]
+    with tempfile.TemporaryDirectory() as results:  # each child's run folder goes here, removed after
+        children = [subprocess.Popen([sys.executable, "-c", _CHILD, str(plan.path), job.scale, job.run,
+                                      str(job.seed), str(steps), f"{results}/{i}"],
+                                     stdin=subprocess.PIPE, stdout=subprocess.PIPE, text=True, env=worker_env())
+                    for i in range(n)]
         try:
             for child in children:
                 line = child.stdout.readline() if child.stdout else ""
