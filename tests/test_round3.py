@@ -8,7 +8,7 @@ import pytest
 
 from motorsynergy.cli import main
 from motorsynergy.errors import MotorsynergyError
-from motorsynergy.experiments.plan import load_plan
+from motorsynergy.experiments.plan_file import load_plan
 from motorsynergy.rl import SACConfig, TD3Config, TrainConfig
 from motorsynergy.tasks.catalog import filter_ids
 

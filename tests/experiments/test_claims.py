@@ -18,7 +18,7 @@ from scipy import stats
 from motorsynergy.errors import MotorsynergyError
 from motorsynergy.experiments.claims import evaluate_claims
 from motorsynergy.experiments.claims_report import write_claims
-from motorsynergy.experiments.plan import load_plan
+from motorsynergy.experiments.plan_file import load_plan
 from motorsynergy.synergy import stats as ms
 from motorsynergy.synergy.analysis import SYNERGY_COLUMNS
 from motorsynergy.synergy.checkpoints import CHECKPOINT_COLUMNS, write_checkpoint_table

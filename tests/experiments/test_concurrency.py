@@ -7,7 +7,7 @@ import argparse
 import pytest
 
 from motorsynergy.experiments.concurrency import best_jobs, choose_jobs, describe, jobs_argument
-from motorsynergy.experiments.plan import load_plan
+from motorsynergy.experiments.plan_file import load_plan
 
 
 def test_the_fewest_jobs_within_five_percent_of_the_fastest_are_chosen():

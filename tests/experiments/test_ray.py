@@ -27,7 +27,7 @@ pytest.importorskip("motorsynergy.rl", reason="the rl layer is not installed")
 
 from motorsynergy import MotorsynergyError
 from motorsynergy.experiments import ray_executor
-from motorsynergy.experiments.plan import load_plan
+from motorsynergy.experiments.plan_file import load_plan
 from motorsynergy.experiments.reproduce import Overview, job_files, read_status, run_local
 
 RUN_TOML = """

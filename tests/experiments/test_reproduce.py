@@ -18,7 +18,8 @@ import pytest
 
 from motorsynergy.errors import MotorsynergyError
 from motorsynergy.experiments.cost import JobCost, job_cost, plan_costs
-from motorsynergy.experiments.plan import SHIPPED_PLANS, load_plan
+from motorsynergy.experiments.plan import SHIPPED_PLANS
+from motorsynergy.experiments.plan_file import load_plan
 from motorsynergy.experiments.reproduce import JobResult, Overview, reproduce, select_jobs
 
 ROOT = Path(__file__).resolve().parents[2]

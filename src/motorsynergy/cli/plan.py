@@ -30,7 +30,7 @@ def _handler(args: argparse.Namespace) -> int:
 
     prefer_single_threaded_xla()  # the speed is measured as the jobs will run: single-threaded
     from motorsynergy.experiments.cost import plan_costs
-    from motorsynergy.experiments.plan import load_plan
+    from motorsynergy.experiments.plan_file import load_plan
 
     plan = load_plan(args.plan)
     scales = [args.scale] if args.scale else list(plan.scales)

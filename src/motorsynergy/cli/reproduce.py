@@ -24,7 +24,7 @@ def _handler(args: argparse.Namespace) -> int:
 
     if args.jobs == "auto":
         from motorsynergy.experiments.concurrency import choose_jobs, describe
-        from motorsynergy.experiments.plan import load_plan
+        from motorsynergy.experiments.plan_file import load_plan
         from motorsynergy.rollouts.dispatch import prefer_single_threaded_xla
 
         prefer_single_threaded_xla()

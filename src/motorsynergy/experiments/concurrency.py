@@ -34,7 +34,7 @@ _CHILD = """\
 import json, sys, time, dataclasses
 from motorsynergy.rollouts.dispatch import prefer_single_threaded_xla, use_compilation_cache
 prefer_single_threaded_xla(); use_compilation_cache()
-from motorsynergy.experiments.plan import load_plan
+from motorsynergy.experiments.plan_file import load_plan
 from motorsynergy.experiments.jobs import find_job
 from motorsynergy.rl import Trainer
 plan_path, scale, run, seed, steps, results = sys.argv[1:7]

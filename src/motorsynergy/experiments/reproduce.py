@@ -40,7 +40,8 @@ from motorsynergy.experiments.jobs import (
     select_jobs,
 )
 from motorsynergy.experiments.overview import Overview
-from motorsynergy.experiments.plan import Job, Plan, load_plan, run_slug
+from motorsynergy.experiments.plan import Job, Plan, run_slug
+from motorsynergy.experiments.plan_file import load_plan
 from motorsynergy.experiments.progress import Progress
 
 __all__ = ["JOB_STAGES", "JobResult", "Overview", "ReproduceResult", "find_job", "finish_plan", "job_files",

@@ -73,7 +73,7 @@ def main(argv: list[str] | None = None) -> int:
     use_compilation_cache()  # the plan's other jobs compiled the same programs
     from motorsynergy.errors import MotorsynergyError
     from motorsynergy.experiments.jobs import find_job, run_job
-    from motorsynergy.experiments.plan import load_plan
+    from motorsynergy.experiments.plan_file import load_plan
     from motorsynergy.experiments.progress import Progress
 
     label = f"{args.run} seeds from {args.seed}" if args.vmap_seeds else f"{args.run} seed {args.seed}"
