@@ -13,8 +13,8 @@ from pathlib import Path
 import pytest
 
 from motorsynergy.cli import main
+from motorsynergy.plots.kinds import report_kinds
 from motorsynergy.report import write_report
-from motorsynergy.report.build import GROUP_KINDS, RUN_KINDS
 from motorsynergy.report.synthetic import make_synthetic_experiment
 
 ENVS = (("VA4dof-Energy0-v0", "sac", 1.0, "VA4dof"), ("VA4dof-Energy0-v0", "td3", 0.6, "VA4dof"))
@@ -74,8 +74,8 @@ def test_the_page_embeds_every_figure_and_table_it_lists(report):
     page = _parse(result.path)
     assert result.path == root / "report.html"
     assert page.figures == result.figures
-    expected = [k for k in GROUP_KINDS if k in SOME_KINDS]
-    expected += [f"{k}--VA4dof-Energy0-v0-SAC-seed-1" for k in RUN_KINDS if k in SOME_KINDS]
+    expected = [k.name for k in report_kinds("groups") if k.name in SOME_KINDS]
+    expected += [f"{k.name}--VA4dof-Energy0-v0-SAC-seed-1" for k in report_kinds("run") if k.name in SOME_KINDS]
     assert len(expected) == len(SOME_KINDS)
     assert result.figures == expected
     assert page.tables == result.tables == ["table-runs", "table-summary", "table-provenance", "table-versions"]

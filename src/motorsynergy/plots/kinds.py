@@ -1,4 +1,11 @@
-"""The figure kinds: name, what each shows (one line and a caption), which function draws it.
+"""The figure kinds: name, what each shows (one line and a caption), which function draws it, and where it
+sits on the report page.
+
+A new figure kind is one module (a function ``fn(groups_or_run, **options) -> Figure``) plus one
+registration line, :func:`register_kind` (docs/figures.md, 'A new figure kind')::
+
+    register_kind(Kind("my-kind", "my_package.my_figures:my_figure", "groups", "one line", "caption",
+                       report_order=95))
 
 Kept free of matplotlib imports so that ``motorsynergy --help`` and ``motorsynergy plot --list``
 stay fast; :func:`draw` imports the drawing module only when a figure is made.
@@ -7,13 +14,13 @@ stay fast; :func:`draw` imports the drawing module only when a figure is made.
 from __future__ import annotations
 
 import importlib
-from collections.abc import Sequence
-from dataclasses import dataclass
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass, field
 from typing import Any
 
 from motorsynergy.errors import MotorsynergyError
 
-__all__ = ["KINDS", "Kind", "draw", "get_kind"]
+__all__ = ["KINDS", "Kind", "draw", "get_kind", "register_kind", "report_kinds"]
 
 
 @dataclass(frozen=True)
@@ -22,16 +29,28 @@ class Kind:
 
     name: str
     function: str
-    """``module:function`` under ``motorsynergy.plots``."""
+    """``module:function``: a module under ``motorsynergy.plots`` (``"summary:synergy_bars"``) or any importable
+    module by its dotted name (``"my_package.figures:jerk"``)."""
     takes: str
     """``"groups"`` (any number of runs, grouped) or ``"run"`` (one run, one checkpoint)."""
     summary: str
     """One line for ``plot --list``."""
     caption: str
     """What the figure shows, for the report; says where it differs from the papers' figure."""
+    report_order: int | None = None
+    """Position on the report page among the kinds that take the same target (ascending); ``None``: the report
+    leaves it out (``plot`` still draws it)."""
+    needs: str = ""
+    """What a run must have on disk beyond synergy.csv: ``"progress"`` (progress.csv), ``"rollouts"``
+    (rollouts/<epoch>.npz) or ``""``; the report draws the kind from the runs that have it."""
+    joint_labels: bool = False
+    """Whether the figure labels joints (the report passes the env's joint names)."""
+    defaults: Mapping[str, Any] = field(default_factory=dict)
+    """Options passed to :attr:`function` unless the caller gives them (``p-vs-asa``: ``swap=True``)."""
 
 
-KINDS: tuple[Kind, ...] = (
+#: Every figure kind: the built-in ones, then those added by :func:`register_kind`.
+KINDS: list[Kind] = [
     Kind(
         "r2-curves",
         "development:r2_curves",
@@ -41,6 +60,7 @@ KINDS: tuple[Kind, ...] = (
         "(yellow early, dark late). These are the curves whose areas are in synergy.csv (the analysis "
         "window and the papers' unsquared spatiotemporal R²); the papers' development figure used a fixed "
         "28-step window and the squared R² (VAF), which `--definition vaf` shows.",
+        report_order=10,
     ),
     Kind(
         "development",
@@ -51,6 +71,7 @@ KINDS: tuple[Kind, ...] = (
         "axes) at each checkpoint, mean ± std over seeds. The papers' version plotted a weighted area and "
         "renumbered checkpoints after removing outliers; this one plots synergy.csv's SA against "
         "environment steps, every checkpoint kept.",
+        report_order=20,
     ),
     Kind(
         "learning-curves",
@@ -60,6 +81,7 @@ KINDS: tuple[Kind, ...] = (
         "SA, P, PI and P×PI = 0.6 P/max|P| + 0.4 PI/max|PI| (per run over its checkpoints) against "
         "environment steps, one line per group and algorithm, mean ± std over seeds. The papers divided by "
         "max P (not max |P|) and replaced divergent PI points; here every checkpoint is drawn as analysed.",
+        report_order=30,
     ),
     Kind(
         "stopping",
@@ -68,6 +90,7 @@ KINDS: tuple[Kind, ...] = (
         "FSA, DSA, ASA if training had stopped at each checkpoint",
         "The summary metrics had training been stopped at each checkpoint c: FSA_c = SA_c, DSA_c = SA_c − "
         "SA_1, ASA_c = max − min of SA_1..SA_c, mean ± std over seeds.",
+        report_order=50,
     ),
     Kind(
         "similarity",
@@ -81,6 +104,7 @@ KINDS: tuple[Kind, ...] = (
         "seeds (dots), mean ± std, against the baseline's 95th percentile (dashed). The numbers of "
         "`motorsynergy similarity` (PCA of the first 10 rollout episodes of each checkpoint, k = smallest "
         "with VAF >= 0.9 at the first seed's final checkpoint); no paper has this figure.",
+        report_order=60, needs="rollouts",
     ),
     Kind(
         "energy",
@@ -91,6 +115,7 @@ KINDS: tuple[Kind, ...] = (
         "each epoch's evaluation episodes (progress.csv) when recorded, else from each checkpoint's "
         "deterministic rollouts. The EMBC paper's script plotted a spring-energy difference per epoch; "
         "motorsynergy's tables hold E (the papers' energy proxy), which is drawn instead.",
+        report_order=40,
     ),
     Kind(
         "returns",
@@ -99,6 +124,7 @@ KINDS: tuple[Kind, ...] = (
         "training (and evaluation) return per epoch from progress.csv",
         "The learning curve: mean return of the training episodes of each epoch (and of the evaluation "
         "episodes, when recorded) against environment steps, mean ± std over seeds.",
+        report_order=10, needs="progress",
     ),
     Kind(
         "synergy-bars",
@@ -107,6 +133,7 @@ KINDS: tuple[Kind, ...] = (
         "FSA, DSA, ASA bars per group, algorithms side by side",
         "Final synergy area FSA, its development DSA = final − first and its range ASA = max − min over "
         "checkpoints, per group, one bar per algorithm, mean ± std over seeds.",
+        report_order=70,
     ),
     Kind(
         "performance-bars",
@@ -116,6 +143,7 @@ KINDS: tuple[Kind, ...] = (
         "Final performance FP, performance-energy FPI = FP/FE and energy FE, per group, one bar per "
         "algorithm, mean ± std over seeds. The papers used the pure FPP where a task has a pure term; "
         "`--pure` draws FPP and FPPI.",
+        report_order=80,
     ),
     Kind(
         "asa-vs-p",
@@ -124,6 +152,7 @@ KINDS: tuple[Kind, ...] = (
         "ASA against FP, FPI and FE, one point per group",
         "Synergy range ASA against final performance FP, performance-energy FPI and energy FE, one point "
         "per group (labelled) joined in group order per algorithm, ± std of ASA over seeds.",
+        report_order=90,
     ),
     Kind(
         "p-vs-asa",
@@ -132,6 +161,7 @@ KINDS: tuple[Kind, ...] = (
         "FP, FPI (y) against ASA (x): the same data, axes swapped",
         "Final performance FP and performance-energy FPI with ± std over seeds against the synergy range "
         "ASA (and FE against ASA), one point per group joined in group order per algorithm.",
+        report_order=100, defaults={"swap": True},
     ),
     Kind(
         "spatial-components",
@@ -140,6 +170,7 @@ KINDS: tuple[Kind, ...] = (
         "spatial synergies W: joint loadings of the first components",
         "The first spatial synergies W_k of the last checkpoint (unit-norm joint loadings) and the share "
         "of variance each adds.",
+        report_order=20, joint_labels=True,
     ),
     Kind(
         "spatiotemporal-components",
@@ -148,6 +179,7 @@ KINDS: tuple[Kind, ...] = (
         "spatiotemporal synergies W: per-joint waveforms of the first components",
         "The first spatiotemporal synergies of the last checkpoint: column k is W_k, row d its waveform for "
         "joint d over the (phase-aligned) analysis window; unit norm over all joints and steps.",
+        report_order=30, joint_labels=True,
     ),
     Kind(
         "activations",
@@ -156,6 +188,7 @@ KINDS: tuple[Kind, ...] = (
         "activations C: per-episode amplitudes and spatial C(t)",
         "Activations of the last checkpoint: each episode's amplitude of the first spatiotemporal synergies "
         "(left) and the spatial activations C_k(t) of the first episode over the window (right).",
+        report_order=40,
     ),
     Kind(
         "reconstruction",
@@ -164,8 +197,9 @@ KINDS: tuple[Kind, ...] = (
         "original vs reconstructed actions per joint (rank 3 spatiotemporal)",
         "Centred actions of the last checkpoint over the analysis window (black) and their rank-3 "
         "spatiotemporal reconstruction (dashed), mean ± std over episodes, per joint.",
+        report_order=50, joint_labels=True,
     ),
-)
+]
 
 
 def get_kind(name: str) -> Kind:
@@ -187,13 +221,35 @@ def draw(kind: str | Kind, target: Any, **options: Any) -> Any:
     """Draw figure ``kind`` of ``target`` (a list of groups, or one run) and return the Figure."""
     kind = get_kind(kind) if isinstance(kind, str) else kind
     module, function = kind.function.split(":")
-    fn = getattr(importlib.import_module(f"motorsynergy.plots.{module}"), function)
-    if kind.name == "p-vs-asa":
-        options.setdefault("swap", True)
-    return fn(target, **options)
+    path = module if "." in module else f"motorsynergy.plots.{module}"
+    fn = getattr(importlib.import_module(path), function)
+    return fn(target, **{**kind.defaults, **options})
 
 
-def list_lines(kinds: Sequence[Kind] = KINDS) -> list[str]:
-    """``name  one-line summary`` for each kind, aligned."""
+def register_kind(kind: Kind) -> Kind:
+    """Add a figure kind (``plot``, plan groups and, with a ``report_order``, the report draw it); a name twice
+    is an error."""
+    if kind.takes not in ("groups", "run"):
+        raise MotorsynergyError(f"figure kind {kind.name!r}: takes must be 'groups' or 'run', got {kind.takes!r}",
+                                where="register_kind", fix="takes='groups' (runs grouped) or 'run' (one run)")
+    if ":" not in kind.function:
+        raise MotorsynergyError(f"figure kind {kind.name!r}: function {kind.function!r} is not 'module:function'",
+                                where="register_kind", fix="e.g. function='my_package.figures:my_figure'")
+    if any(k.name == kind.name for k in KINDS):
+        raise MotorsynergyError(f"figure kind {kind.name!r} is already registered", where="register_kind",
+                                fix="pick another name")
+    KINDS.append(kind)
+    return kind
+
+
+def report_kinds(takes: str) -> list[Kind]:
+    """The kinds the report draws for ``takes`` (``"groups"`` or ``"run"``), in page order."""
+    return sorted((k for k in KINDS if k.takes == takes and k.report_order is not None),
+                  key=lambda k: k.report_order)
+
+
+def list_lines(kinds: Sequence[Kind] | None = None) -> list[str]:
+    """``name  one-line summary`` for each kind (default: all), aligned."""
+    kinds = KINDS if kinds is None else kinds
     width = max(len(k.name) for k in kinds)
     return [f"{k.name:<{width}}  {k.summary}" for k in kinds]
