@@ -29,6 +29,7 @@ __all__ = [
     "REWARD_SHOULDER",
     "REWARD_SURVIVE",
     "REWARD_WRIST",
+    "ROOT_X_VELOCITY",
     "X_POSITION",
     "Z_TARGET",
     "Z_TORSO",
@@ -66,6 +67,10 @@ r""":math:`\rho`: the forward velocity, or :math:`-|v_x - v^*|` with a target sp
 FORWARD_VELOCITY = "forward_velocity"
 """The true forward velocity :math:`v_x` (m/s)."""
 X_POSITION = "x_position"
+ROOT_X_VELOCITY = "root_x_velocity"
+r""":math:`\dot q_0`, the velocity of the root's x coordinate after the step (m/s), recorded by every body with
+a root (the families that need ``root_x``): the papers' distance window sums it (docs/synergy.md,
+'The analysis contract'). It equals the observation entry the reference read (``qvel[0]``) bit for bit."""
 ENERGY_WORK = "energy_work"
 r"""Mechanical work of the step, :math:`\sum_i |g_i||a_i \Delta\theta_i|` (J)."""
 COST_OF_TRANSPORT = "cost_of_transport"

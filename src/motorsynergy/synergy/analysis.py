@@ -16,7 +16,6 @@ from __future__ import annotations
 
 import os
 from collections.abc import Mapping
-from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, Literal
 
@@ -24,6 +23,7 @@ import numpy as np
 
 from motorsynergy.errors import MotorsynergyError
 from motorsynergy.rundata import Rollouts, load_rollouts, read_run_json, rollout_files
+from motorsynergy.synergy.checkpoint_analysis import CheckpointSynergy, analyze_checkpoint
 from motorsynergy.synergy.checkpoints import (
     checkpoint_row,
     checkpoint_table_path,
@@ -39,14 +39,7 @@ from motorsynergy.synergy.decompose import (
     temporal_synergy,
 )
 from motorsynergy.synergy.performance import divergent_checkpoints, performance_indices
-from motorsynergy.synergy.preprocess import (
-    Window,
-    check_episodes,
-    distance_window_length,
-    end_align,
-    phase_align,
-    place_window,
-)
+from motorsynergy.synergy.preprocess import check_episodes, phase_align
 from motorsynergy.synergy.settings import AnalysisSettings, analysis_settings
 from motorsynergy.synergy.tables import write_csv
 
@@ -120,113 +113,6 @@ def analyze_array(
         return spatiotemporal_synergy(win, n_components, where=where)
     raise MotorsynergyError(
         f"unknown synergy type {kind!r}", where="type", fix="use 'spatial', 'spatiotemporal' or 'temporal'"
-    )
-
-
-@dataclass(frozen=True, eq=False)
-class CheckpointSynergy:
-    """The analysis of one checkpoint."""
-
-    epoch: int
-    window: Window
-    common_length: int
-    """m (docs/reference.md, 'Unequal episode lengths') as used by the window rule (the shortest episode;
-    ``max_length`` for equal-length files)."""
-    spatiotemporal: SynergyDecomposition
-    spatial: SynergyDecomposition
-    fixed_window: Window | None = None
-    """The robustness window (:attr:`AnalysisSettings.robust_length` steps from ``start``)."""
-    fixed: SynergyDecomposition | None = None
-    """The spatiotemporal decomposition on :attr:`fixed_window` (``SA_fixed``)."""
-
-
-def analyze_checkpoint(
-    rollouts: Rollouts,
-    settings: AnalysisSettings,
-    previous_length: int | None = None,
-    *,
-    where: str = "rollouts",
-) -> CheckpointSynergy:
-    """Analyse one checkpoint's rollouts with the reference rules (docs/reference.md, 'Unequal episode
-    lengths', 'Simpson weights').
-
-    ``previous_length`` is the window length left by the previously processed checkpoint (the
-    reference carried it over when the common episode length m <= ``settings.carry_threshold``);
-    ``None`` means ``settings.initial_length``. The result's ``window.length`` is the value to carry on.
-    """
-    n = min(settings.n_episodes, rollouts.n_episodes)
-    actions = np.asarray(rollouts.applied_actions)[:n]
-    observations = np.asarray(rollouts.observations)[:n]
-    lengths = rollouts.lengths[:n]
-    if actions.shape[2] != settings.n_joints:
-        raise MotorsynergyError(
-            f"actions have {actions.shape[2]} joints, the settings of {settings.agent!r} "
-            f"expect {settings.n_joints}",
-            where=where,
-            fix="check run.json's analysis_agent, or override n_joints",
-        )
-    # ragged: end-aligned trim to the shortest episode (docs/reference.md, 'Unequal episode lengths')
-    if np.unique(lengths).size > 1:
-        actions, observations = end_align(actions, lengths), end_align(observations, lengths)
-        m_rule = int(lengths.min())
-    else:  # equal lengths: the reference takes m = max_length whatever the true length (see above)
-        actions, observations = actions[:, : lengths[0]], observations[:, : lengths[0]]
-        m_rule = settings.max_length
-    actions = check_episodes(actions, where=where)
-    if settings.window == "distance":
-        if m_rule > settings.carry_threshold:
-            index = int(settings.x_speed_index)  # type: ignore[arg-type]
-            if index >= observations.shape[2]:
-                raise MotorsynergyError(
-                    f"x_speed_index {index} is beyond the observation size {observations.shape[2]}",
-                    where=where,
-                    fix="check run.json's analysis_agent, or override x_speed_index",
-                )
-            velocity = check_episodes(observations[:1, :, index : index + 1], where=where, name="observations")
-            length = distance_window_length(velocity[0, :, 0], settings.start, float(settings.desired_dist))
-        else:
-            length = settings.initial_length if previous_length is None else int(previous_length)
-    else:
-        length = int(settings.length)  # type: ignore[arg-type]
-    window = place_window(m_rule, length, settings.start, settings.n_components, max_length=settings.max_length)
-    win = actions[:, window.start : window.start + window.length]
-    # equal-length episodes shorter than max_length (docs/reference.md, 'Unequal episode lengths')
-    if 0 < win.shape[1] < window.length:
-        raise MotorsynergyError(
-            f"the analysis window [{window.start}, {window.start + window.length}) does not fit episodes of "
-            f"{actions.shape[1]} steps (only {win.shape[1]} steps would be analysed)",
-            where=where,
-            fix=f"collect episodes of at least {window.start + window.length} steps, or choose a window that "
-            "fits (analysis start/length)",
-        )
-    if win.shape[1] == 0:
-        raise MotorsynergyError(
-            f"the analysis window [{window.start}, {window.start + window.length}) is empty: episodes have "
-            f"{actions.shape[1]} steps",
-            where=where,
-            fix="lower the window start (--start) or collect longer episodes",
-        )
-    aligned = win if settings.align_joint is None else phase_align(win, settings.align_joint)
-    spatiotemporal = spatiotemporal_synergy(aligned, window.n_components, where=where)
-    fixed_window, fixed = window, spatiotemporal
-    if settings.window == "distance":
-        fixed_window = place_window(m_rule, settings.robust_length, settings.start, settings.n_components,
-                                    max_length=settings.max_length)
-        fixed_win = actions[:, fixed_window.start : fixed_window.start + fixed_window.length]
-        if fixed_win.shape[1] == fixed_window.length:
-            if settings.align_joint is not None:
-                fixed_win = phase_align(fixed_win, settings.align_joint)
-            fixed = spatiotemporal_synergy(fixed_win, fixed_window.n_components, where=where)
-        else:
-            fixed = None
-    return CheckpointSynergy(
-        epoch=int(rollouts.epoch),
-        window=window,
-        common_length=m_rule,
-        spatiotemporal=spatiotemporal,
-        spatial=spatial_synergy(win, where=where),
-        fixed_window=fixed_window,
-        fixed=fixed,
     )
 
 

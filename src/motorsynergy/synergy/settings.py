@@ -8,9 +8,10 @@ experiment with :func:`analysis_settings` keywords or :meth:`AnalysisSettings.re
 
 Window rules (docs/reference.md, 'Synergy settings table'):
 
-* ``"distance"``: the window starts at ``start`` and is as long as it takes episode 0's x velocity
-  (``observations[0, :, x_speed_index]``) to add up to ``desired_dist`` (velocity x steps; times ``dt``
-  gives metres), capped at ``m - 1 - start``. For ``m <= 300`` the previous checkpoint's length is kept.
+* ``"distance"``: the window starts at ``start`` and is as long as it takes episode 0's root x velocity
+  (the ``root_x_velocity`` info term; ``observations[0, :, x_speed_index]`` in older files) to add up to
+  ``desired_dist`` (velocity x steps; times ``dt`` gives metres), capped at ``m - 1 - start``. For
+  ``m <= 300`` the previous checkpoint's length is kept.
 * ``"fixed"``: the window is ``[start, start + length)``.
 """
 
@@ -18,7 +19,6 @@ from __future__ import annotations
 
 import dataclasses
 import difflib
-import re
 from dataclasses import dataclass
 from typing import Any, Literal
 
@@ -45,7 +45,9 @@ class AnalysisSettings:
     desired_dist: float | None = None
     """Distance d* of the distance rule, in velocity x steps (``desired_dist``)."""
     x_speed_index: int | None = None
-    """Observation index of the root x velocity (``qvel[0]``), used by the distance rule."""
+    """Observation index of the root x velocity (``qvel[0]``): read by the distance rule only for rollout files
+    without the ``root_x_velocity`` info term (older files, data imported from the reference system); new
+    agents need not set it (docs/synergy.md, 'The analysis contract')."""
     checkpoints: tuple[int, int, int] = (100, 100, 3000)
     """Checkpoint grid ``(begin, step, final)``, both ends included."""
     dt: float = 0.05
@@ -87,11 +89,11 @@ class AnalysisSettings:
             raise MotorsynergyError(
                 f"the fixed window needs length >= 1, got {self.length}", where=where, fix="set length=T"
             )
-        if self.window == "distance" and (self.desired_dist is None or self.x_speed_index is None):
+        if self.window == "distance" and self.desired_dist is None:
             raise MotorsynergyError(
-                "the distance window needs desired_dist and x_speed_index",
+                "the distance window needs desired_dist",
                 where=where,
-                fix="set both, or use window='fixed' with a length",
+                fix="set desired_dist, or use window='fixed' with a length",
             )
         if self.start < 0 or self.n_joints < 1 or self.n_episodes < 1 or self.n_components < 1:
             raise MotorsynergyError(
@@ -182,18 +184,19 @@ def known_agents() -> tuple[str, ...]:
 
 
 def _resolve(agent: str) -> str | None:
-    """Exact key, else the family key: ``VA4dof_bR`` -> ``VA4dof``, ``FCheavy_sLGv4`` -> ``FCheavy``,
+    """Exact key, else the longest key the name extends by a version (``v<digits>``), a ``_``-suffix or, for the
+    ``...dof`` agents, any suffix: ``VA4dof_bR`` -> ``VA4dof``, ``FCheavy_sLGv4`` -> ``FCheavy``,
     ``RealArm7dofMinE`` -> ``RealArm7dof``, ``HC5dofv9`` -> ``HC5dof``, ``Walker2d_sL`` -> ``Walker2d``."""
     if agent in AGENTS:
         return agent
-    head = agent.split("_", 1)[0]
-    for candidate in (head, re.sub(r"v\d+$", "", head)):
-        if candidate in AGENTS:
-            return candidate
-    match = re.match(r"^(RealArm\d+dof|VA\d+dof|HCsquat\d+dof)", head)
-    if match and match.group(1) in AGENTS:
-        return match.group(1)
-    return None
+
+    def extends(key: str) -> bool:
+        rest = agent[len(key):]
+        version = rest.startswith("v") and rest[1:].split("_", 1)[0].isdigit()
+        return agent.startswith(key) and (rest.startswith("_") or version or key.endswith("dof"))
+
+    keys = [key for key in AGENTS if extends(key)]
+    return max(keys, key=len) if keys else None
 
 
 def analysis_settings(agent: str, **overrides: Any) -> AnalysisSettings:

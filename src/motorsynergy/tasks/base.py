@@ -34,7 +34,7 @@ import numpy as np
 
 from motorsynergy import bodies
 from motorsynergy.errors import MotorsynergyError
-from motorsynergy.infokeys import APPLIED_ACTION
+from motorsynergy.infokeys import APPLIED_ACTION, ROOT_X_VELOCITY
 
 __all__ = ["CONTACT_FORCES", "REQUIREMENTS", "BodyEnv", "Reward", "TaskInfo", "add_marker"]
 
@@ -162,6 +162,7 @@ class BodyEnv(gym.Env):
 
         m = self.model
         self._check_requirements(where)
+        self._has_root = _root_x(self.model)  # a root x: record root_x_velocity each step
         joint_ids = m.actuator_trnid[:, 0]
         if m.nu == 0 or np.any(m.actuator_trntype != int(mujoco.mjtTrn.mjTRN_JOINT)):
             raise MotorsynergyError(
@@ -297,6 +298,8 @@ class BodyEnv(gym.Env):
         dtheta = self._simulate(applied)
         reward, info = self._get_rew(a, applied, dtheta)
         info[APPLIED_ACTION] = applied
+        if self._has_root:  # the analysis contract: the distance window reads this, not an observation index
+            info[ROOT_X_VELOCITY] = float(self.data.qvel[0])
         self._post_step()
         return self._get_obs(), reward, self._terminated(), False, info
 

@@ -1,4 +1,5 @@
-"""The id table: every environment id of the reference, as data (id, reward family, paper, keyword arguments).
+"""The id table: every environment id of the reference, as data (id, reward family, paper, keyword arguments,
+analysis agent).
 
 One row per id; variants are rows, not subclasses. The keyword arguments are flat (task weights and body
 parameters together); :func:`motorsynergy.tasks.make` splits them. :mod:`motorsynergy.tasks.registry`
@@ -14,7 +15,7 @@ from collections.abc import Iterator
 from typing import Any, NamedTuple
 
 __all__ = ["CTRL_VERSIONS", "ENERGY_TAGS", "HC_SUBSETS", "ID_TABLE", "REAL_ARM_VERSIONS", "REAL_FC_SPEEDS",
-           "SPEED_VERSIONS", "IdRow"]
+           "SPEED_VERSIONS", "IdRow", "abbreviate"]
 
 
 class IdRow(NamedTuple):
@@ -24,10 +25,39 @@ class IdRow(NamedTuple):
     family: str
     paper: str
     kwargs: dict[str, Any]
+    analysis_agent: str
+    """The row of the synergy settings table its runs are analysed with (docs/reference.md, 'Synergy settings
+    table'): the reference's abbreviation of the domain (``HC``, ``HC4dof``, ``FCheavy``, ``VA6dof``, ...)."""
+    reduced_agent: str | None
+    """The agent of this id with a ``joints`` subset of ``n`` joints, a ``{n}`` template (``"HC{n}dof"``);
+    ``None``: a joint subset keeps :attr:`analysis_agent`."""
+
+
+#: Domain prefix -> the reference's abbreviation (docs/reference.md, 'Reference file names'); longest first.
+_ABBREVIATIONS = (("HalfCheetahSquat", "HCsquat"), ("HalfCheetahHeavy", "HCheavy"), ("HalfCheetah", "HC"),
+                  ("FullCheetahHeavy", "FCheavy"), ("FullCheetah", "FC"))
+
+
+def abbreviate(domain: str) -> str:
+    """The reference analysis abbreviation of a domain (docs/reference.md, 'Reference file names').
+
+    >>> [abbreviate(d) for d in ("HalfCheetah", "HalfCheetahHeavy", "HalfCheetah4dof",
+    ...                          "HalfCheetahSquat2dof", "FullCheetahHeavy", "VA6dof", "AntRun")]
+    ['HC', 'HCheavy', 'HC4dof', 'HCsquat2dof', 'FCheavy', 'VA6dof', 'AntRun']
+    """
+    for long, short in _ABBREVIATIONS:
+        if domain.startswith(long):
+            return short + domain[len(long) :]
+    return domain
 
 
 def _row(env_id: str, family: str, paper: str = "", **kwargs: Any) -> IdRow:
-    return IdRow(env_id, family, paper, kwargs)
+    """A row; the analysis agent is the domain's abbreviation, and a HalfCheetah body's joint subsets take the
+    reference's reduced-cheetah agents (``HC<n>dof`` running, ``HCsquat<n>dof`` squatting)."""
+    reduced = None
+    if kwargs.get("body") == "half_cheetah":
+        reduced = "HCsquat{n}dof" if family == "squat" else "HC{n}dof"
+    return IdRow(env_id, family, paper, kwargs, abbreviate(env_id.split("-", 1)[0]), reduced)
 
 
 # ------------------------------------------------------------------------------ Paper 1 and HalfCheetah subsets

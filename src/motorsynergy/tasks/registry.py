@@ -17,7 +17,6 @@ from __future__ import annotations
 import difflib
 import json
 import os
-import re
 import warnings
 from collections.abc import Iterable, Sequence
 from dataclasses import dataclass, field
@@ -28,7 +27,7 @@ import gymnasium as gym
 
 from motorsynergy import bodies
 from motorsynergy.errors import MotorsynergyError
-from motorsynergy.tasks.ids import ID_TABLE
+from motorsynergy.tasks.ids import ID_TABLE, abbreviate
 
 __all__ = [
     "ENTRY_POINTS",
@@ -76,6 +75,8 @@ class EnvSpec:
     """Key of the synergy settings table."""
     paper: str = ""
     """Which paper (P1, P2, P3) used the id; empty for the other reference ids and user agents."""
+    reduced_agent: str | None = None
+    """The analysis agent of a ``joints`` subset of ``n`` joints, a ``{n}`` template (``"HC{n}dof"``)."""
 
     @property
     def entry_point(self) -> str:
@@ -86,28 +87,9 @@ class EnvSpec:
         return self.env_id.split("-", 1)[0]
 
 
-def abbreviate(domain: str) -> str:
-    """The reference analysis abbreviation of a domain (docs/reference.md, 'Reference file names').
-
-    >>> [abbreviate(d) for d in ("HalfCheetah", "HalfCheetahHeavy", "HalfCheetah4dof",
-    ...                          "HalfCheetahSquat2dof", "FullCheetahHeavy", "VA6dof", "AntRun")]
-    ['HC', 'HCheavy', 'HC4dof', 'HCsquat2dof', 'FCheavy', 'VA6dof', 'AntRun']
-    """
-    for long, short in (
-        ("HalfCheetahSquat", "HCsquat"),
-        ("HalfCheetahHeavy", "HCheavy"),
-        ("HalfCheetah", "HC"),
-        ("FullCheetahHeavy", "FCheavy"),
-        ("FullCheetah", "FC"),
-    ):
-        if domain.startswith(long):
-            return short + domain[len(long) :]
-    return domain
-
-
 #: Every registered id -> its spec, in registration order (the rows of :data:`motorsynergy.tasks.ids.ID_TABLE`).
 ENV_SPECS: dict[str, EnvSpec] = {
-    row.env_id: EnvSpec(row.env_id, row.family, row.kwargs, abbreviate(row.env_id.split("-", 1)[0]), row.paper)
+    row.env_id: EnvSpec(row.env_id, row.family, row.kwargs, row.analysis_agent, row.paper, row.reduced_agent)
     for row in ID_TABLE
 }
 #: Family name -> the id whose settings :func:`make` uses for it: the first id of each domain (Energy0-v0 or the
@@ -216,7 +198,7 @@ def resolve(env_id: str) -> EnvSpec:
         return ENV_SPECS[env_id]
     if env_id in FAMILIES:
         base = ENV_SPECS[FAMILIES[env_id]]
-        return EnvSpec(env_id, base.family, base.kwargs, base.analysis_agent, base.paper)
+        return EnvSpec(env_id, base.family, base.kwargs, base.analysis_agent, base.paper, base.reduced_agent)
     close = _suggestions(env_id.removeprefix(f"{NAMESPACE}/"))
     raise MotorsynergyError(
         f"unknown environment id {env_id!r}" + (f"; closest: {', '.join(close)}" if close else ""),
@@ -250,11 +232,8 @@ def resolve_env(env_id: str, overrides: dict[str, Any] | None = None) -> tuple[s
     if spec.env_id not in ENV_SPECS:  # a family name: build from the base id's settings
         target = gym_id(FAMILIES[spec.env_id])
         overrides = {"env_id": spec.env_id} | overrides
-    if "joints" in overrides and "analysis_agent" not in overrides:
-        stem = re.fullmatch(r"(HC|HCheavy|HCsquat)(\d+dof)?", spec.analysis_agent)
-        if stem:  # the reference name of a reduced cheetah
-            head = "HCsquat" if stem[1] == "HCsquat" else "HC"
-            overrides["analysis_agent"] = f"{head}{len(overrides['joints'])}dof"
+    if "joints" in overrides and "analysis_agent" not in overrides and spec.reduced_agent:
+        overrides["analysis_agent"] = spec.reduced_agent.format(n=len(overrides["joints"]))
     return target, overrides
 
 
@@ -285,6 +264,7 @@ def register_agent(
     *,
     family: str = "run",
     analysis_agent: str | None = None,
+    reduced_agent: str | None = None,
     overwrite: bool = False,
     **kwargs: Any,
 ) -> EnvSpec:
@@ -294,6 +274,10 @@ def register_agent(
     :data:`ENTRY_POINTS` ("run", "squat", "track", "ant", "locomotion"); ``kwargs`` are that family's
     weights and the body's parameters. The body is built once now, so that a file that
     does not compile fails here with MuJoCo's message and the file name.
+
+    ``analysis_agent`` is the row of the synergy settings table its runs are analysed with (default: the
+    domain's reference abbreviation, e.g. ``HC`` for ``HalfCheetah...``); ``reduced_agent`` a ``{n}``
+    template for its ``joints`` subsets (``"HC{n}dof"``; default: a HalfCheetah body's, else none).
     """
     family_class(family)  # an unknown family raises here
     parts = env_id.split("-")
@@ -305,7 +289,9 @@ def register_agent(
         raise MotorsynergyError(f"{env_id!r} is already registered", where="env_id", fix="pick another name")
     if "path" in kwargs:
         kwargs["path"] = str(Path(kwargs["path"]).expanduser().resolve())
-    spec = EnvSpec(env_id, family, dict(kwargs), analysis_agent or abbreviate(parts[0]))
+    if reduced_agent is None and kwargs.get("body") == "half_cheetah":
+        reduced_agent = "HCsquat{n}dof" if family == "squat" else "HC{n}dof"
+    spec = EnvSpec(env_id, family, dict(kwargs), analysis_agent or abbreviate(parts[0]), "", reduced_agent)
     create_env(family, **spec.kwargs, env_id=env_id).close()  # build it once: errors surface now, not in training
     ENV_SPECS[env_id] = spec
     FAMILIES.setdefault(parts[0], env_id)
