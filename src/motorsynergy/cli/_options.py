@@ -95,40 +95,12 @@ def flag_name(path: str) -> str:
     return "--" + path.replace("_", "-")
 
 
-@functools.cache
-def _algo_config_types() -> tuple[tuple[str, type], ...]:
-    return tuple(_find_algo_configs().items())
-
-
 def algo_config_types() -> dict[str, type]:
-    """``{algorithm name: config dataclass}`` of the built-in algorithms (see :func:`_find_algo_configs`)."""
-    return dict(_algo_config_types())
+    """``{algorithm name: config dataclass}`` (:func:`motorsynergy.rl.registry.config_types`: one discovery for
+    the registry and the command line)."""
+    from motorsynergy.rl.registry import config_types
 
-
-def _find_algo_configs() -> dict[str, type]:
-    """``{algorithm name: config dataclass}`` of the built-in algorithms, without importing JAX.
-
-    Reads ``motorsynergy/rl/<name>/config.py`` of every algorithm package; each defines one
-    dataclass whose name ends in ``Config``.
-    """
-    import importlib
-    import pkgutil
-
-    import motorsynergy.rl as rl
-
-    out: dict[str, type] = {}
-    for info in sorted(pkgutil.iter_modules(rl.__path__), key=lambda m: m.name):
-        if not info.ispkg or info.name == "common":
-            continue
-        try:
-            module = importlib.import_module(f"{rl.__name__}.{info.name}.config")
-        except ModuleNotFoundError:
-            continue
-        for value in vars(module).values():
-            if (isinstance(value, type) and dataclasses.is_dataclass(value) and value.__name__.endswith("Config")
-                    and value.__module__ == module.__name__):
-                out[info.name] = value
-    return out
+    return config_types()
 
 
 @dataclass(frozen=True)

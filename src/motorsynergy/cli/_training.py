@@ -14,7 +14,6 @@ flattened, so the training flags have the same names in both. The config is then
 from __future__ import annotations
 
 import argparse
-import dataclasses
 from collections.abc import Mapping
 from typing import Any
 
@@ -26,7 +25,6 @@ __all__ = ["add_shared_flags", "build_config", "config_from_args", "training_opt
 _RENAME = {"env_id": "env"}
 _ALIAS = {"algo_config.hidden": "hidden", "algo_config.matmul_dtype": "matmul-dtype",
           "algo_config.variant": "td3-variant"}
-_LR_FIELDS = ("actor_lr", "critic_lr", "alpha_lr")
 
 
 def training_options(root: type, train_path: str = "", **extra: Any) -> Options:
@@ -76,11 +74,16 @@ def config_from_args(args: argparse.Namespace, options: Options, root: type, tra
     if args.set:
         train["env_kwargs"] = {**dict(train.get("env_kwargs") or {}), **parse_overrides(args.set)}
     if args.lr is not None:
-        config_type = options.algo_configs.get(str(train.get("algo", "sac")))
-        fields = {f.name for f in dataclasses.fields(config_type)} if config_type else set(_LR_FIELDS)
+        algo = str(train.get("algo", "sac"))
+        config_type = options.algo_configs.get(algo)
+        rates = tuple(getattr(config_type, "learning_rates", ()))
+        if config_type is not None and not rates:
+            raise MotorsynergyError(f"--lr: the config of {algo!r} declares no learning_rates", where="--lr",
+                                    fix="set each rate with --algo-config.NAME, or give the config class "
+                                        "learning_rates: ClassVar[tuple[str, ...]] = (...)")
         algo_config = train.setdefault("algo_config", {})
-        for name in _LR_FIELDS:  # a field given by its own flag wins over --lr
-            if name in fields and name not in given_train.get("algo_config", {}):
+        for name in rates:  # a field given by its own flag wins over --lr
+            if name not in given_train.get("algo_config", {}):
                 algo_config[name] = args.lr
     if args.log:
         values["log"] = tuple(args.log)

@@ -2,7 +2,9 @@
 
 Built-in algorithms are found automatically: every sub-package ``motorsynergy/rl/<name>/`` with an
 ``algorithm.py`` module is imported on the first lookup, and that module calls :func:`register`.
-An algorithm defined elsewhere registers itself when its module is imported.
+An algorithm defined elsewhere registers itself when its module is imported. :func:`config_types` is the
+same discovery for the config dataclasses alone (``rl/<name>/config.py``, no JAX import): the command line
+builds its ``--algo-config.FIELD`` flags from it, and ``--lr`` sets a config's ``learning_rates`` fields.
 
 An :class:`Algorithm` bundles the factories the training loop, the checkpoints and
 ``load_policy`` need; everything else (losses, networks) stays inside the algorithm's own
@@ -18,7 +20,7 @@ from typing import Any
 
 from motorsynergy.errors import MotorsynergyError
 
-__all__ = ["Algorithm", "algorithm_names", "get_algorithm", "register"]
+__all__ = ["Algorithm", "algorithm_names", "config_types", "get_algorithm", "register"]
 
 
 @dataclass(frozen=True)
@@ -59,19 +61,44 @@ def register(algorithm: Algorithm) -> Algorithm:
     return algorithm
 
 
-def _load_builtins() -> None:
-    """Import ``motorsynergy.rl.<pkg>.algorithm`` for every sub-package that has one (no list to edit)."""
-    import importlib
-    import importlib.util
+def _builtin_packages() -> list[str]:
+    """The algorithm sub-packages of ``motorsynergy.rl`` (every one but ``common``), by name."""
     import pkgutil
 
     import motorsynergy.rl as rl
 
-    for info in pkgutil.iter_modules(rl.__path__):
-        if info.ispkg and info.name != "common":
-            name = f"{rl.__name__}.{info.name}.algorithm"
-            if importlib.util.find_spec(name) is not None:
-                importlib.import_module(name)
+    return sorted(info.name for info in pkgutil.iter_modules(rl.__path__) if info.ispkg and info.name != "common")
+
+
+def _load_builtins() -> None:
+    """Import ``motorsynergy.rl.<pkg>.algorithm`` for every sub-package that has one (no list to edit)."""
+    import importlib
+    import importlib.util
+
+    for package in _builtin_packages():
+        name = f"motorsynergy.rl.{package}.algorithm"
+        if importlib.util.find_spec(name) is not None:
+            importlib.import_module(name)
+
+
+def config_types() -> dict[str, type]:
+    """``{algorithm name: config dataclass}``: the built-in packages' ``config.py`` (each defines one dataclass
+    whose name ends in ``Config``; read without importing JAX), then every registered algorithm's."""
+    import dataclasses
+    import importlib
+
+    out: dict[str, type] = {}
+    for package in _builtin_packages():
+        try:
+            module = importlib.import_module(f"motorsynergy.rl.{package}.config")
+        except ModuleNotFoundError:
+            continue
+        for value in vars(module).values():
+            if (isinstance(value, type) and dataclasses.is_dataclass(value) and value.__name__.endswith("Config")
+                    and value.__module__ == module.__name__):
+                out[package] = value
+    out.update({name: algorithm.config_type for name, algorithm in _REGISTRY.items()})
+    return out
 
 
 def algorithm_names() -> list[str]:

@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Any, Literal
+from typing import Any, ClassVar, Literal
 
 from motorsynergy.errors import MotorsynergyError
 from motorsynergy.rl.common.config import check_field_types, check_hidden, check_matmul_dtype, check_positive
@@ -14,6 +14,9 @@ __all__ = ["SACConfig", "default_config"]
 @dataclass(frozen=True)
 class SACConfig:
     """Soft Actor-Critic with twin critics and a learned temperature α."""
+
+    #: The fields ``--lr`` sets (every optimiser of the algorithm); a class attribute, not a field.
+    learning_rates: ClassVar[tuple[str, ...]] = ("actor_lr", "critic_lr", "alpha_lr")
 
     hidden: tuple[int, ...] = (256, 256)
     """Hidden widths of the policy and of each Q-network (reference: 256, 2 layers)."""

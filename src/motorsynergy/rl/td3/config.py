@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Any, Literal
+from typing import Any, ClassVar, Literal
 
 from motorsynergy.errors import MotorsynergyError
 from motorsynergy.rl.common.config import check_field_types, check_hidden, check_matmul_dtype, check_positive
@@ -18,6 +18,9 @@ VARIANTS = ("reference", "standard")
 @dataclass(frozen=True)
 class TD3Config:
     """TD3 with twin critics, target policy smoothing and Polyak targets."""
+
+    #: The fields ``--lr`` sets (every optimiser of the algorithm); a class attribute, not a field.
+    learning_rates: ClassVar[tuple[str, ...]] = ("actor_lr", "critic_lr")
 
     hidden: tuple[int, ...] = (256, 256)
     """Hidden widths of the policy and of each Q-network."""
