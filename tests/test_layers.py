@@ -16,20 +16,21 @@ PACKAGE = Path(__file__).resolve().parents[1] / "src" / "motorsynergy"
 #: layer -> the motorsynergy layers it may import (besides itself).
 ALLOWED: dict[str, set[str]] = {
     "errors": set(),
+    "_lazy": set(),  # the lazy package attributes (PEP 562) of the package inits
     "infokeys": set(),
     "fileio": {"errors"},
     "rundata": {"errors", "fileio", "infokeys"},
     "bodies": {"errors", "fileio"},
     "tasks": {"bodies", "errors", "fileio", "infokeys"},
     # rl makes envs through the tasks layer's one resolver (tasks.make), never a body or a family directly.
-    "rl": {"errors", "fileio", "infokeys", "rundata", "tasks"},
-    "synergy": {"errors", "fileio", "infokeys", "rundata"},  # numpy/scipy only: no rl, tasks, bodies
-    "rollouts": {"errors", "fileio", "infokeys", "rundata", "rl", "tasks"},
-    "plots": {"errors", "fileio", "infokeys", "rundata", "synergy"},  # tables in, matplotlib figures out
+    "rl": {"_lazy", "errors", "fileio", "infokeys", "rundata", "tasks"},
+    "synergy": {"_lazy", "errors", "fileio", "infokeys", "rundata"},  # numpy/scipy only: no rl, tasks, bodies
+    "rollouts": {"_lazy", "errors", "fileio", "infokeys", "rundata", "rl", "tasks"},
+    "plots": {"_lazy", "errors", "fileio", "infokeys", "rundata", "synergy"},  # tables in, matplotlib figures out
     "report": {"errors", "fileio", "infokeys", "rundata", "synergy", "plots"},
-    "experiments": {"errors", "fileio", "infokeys", "rundata", "rl", "tasks", "bodies", "rollouts", "synergy",
+    "experiments": {"_lazy", "errors", "fileio", "infokeys", "rundata", "rl", "tasks", "bodies", "rollouts", "synergy",
                     "plots", "report"},
-    "cli": {"errors", "fileio", "infokeys", "rundata", "rl", "tasks", "bodies", "rollouts", "synergy", "plots",
+    "cli": {"_lazy", "errors", "fileio", "infokeys", "rundata", "rl", "tasks", "bodies", "rollouts", "synergy", "plots",
             "report", "experiments"},
     "__init__": {"errors", "tasks"},
     "__main__": {"cli"},

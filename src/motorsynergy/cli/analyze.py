@@ -7,7 +7,13 @@ import sys
 from pathlib import Path
 from typing import Any
 
-__all__ = ["register"]
+from motorsynergy.cli._options import Options
+from motorsynergy.synergy.settings import AnalysisSettings
+
+__all__ = ["OPTIONS", "register"]
+
+#: One flag per field of :class:`AnalysisSettings` (each overrides the agent's row); ``--agent`` picks the row.
+OPTIONS = Options(AnalysisSettings, skip={"agent"})
 
 
 def register(subparsers: argparse._SubParsersAction) -> None:
@@ -24,15 +30,8 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         help="remove divergent checkpoints (docs/reference.md, 'Divergence removal')",
     )
     parser.add_argument("--agent", default=None, help="settings of this agent instead of run.json's")
-    parser.add_argument("--start", type=int, default=None, help="window start t_s")
-    parser.add_argument(
-        "--length", type=int, default=None, help="fixed window length (switches to a fixed window)"
-    )
-    parser.add_argument("--desired-dist", type=float, default=None, help="distance d* of the distance window")
-    parser.add_argument("--x-speed-index", type=int, default=None, help="observation index of the x velocity")
-    parser.add_argument("--n-episodes", type=int, default=None, help="episodes analysed per checkpoint")
-    parser.add_argument("--n-components", type=int, default=None, help="spatiotemporal component count K (9)")
-    parser.add_argument("--initial-length", type=int, default=None, help="window length carried in at first")
+    OPTIONS.add_to(parser, "analysis settings (override the agent's; a --length alone switches to a fixed "
+                           "window)")
     parser.set_defaults(func=_run)
 
 
@@ -41,16 +40,12 @@ def _run(args: argparse.Namespace) -> int:
     from motorsynergy.synergy.analysis import analyze_experiment, analyze_run
     from motorsynergy.synergy.settings import analysis_settings
 
-    overrides: dict[str, Any] = {}
-    for name in ("start", "desired_dist", "x_speed_index", "n_episodes", "n_components"):
-        if getattr(args, name) is not None:
-            overrides[name] = getattr(args, name)
-    if args.length is not None:
-        overrides.update(window="fixed", length=args.length)
+    overrides: dict[str, Any] = OPTIONS.values(args)
+    if "length" in overrides and "window" not in overrides:
+        overrides["window"] = "fixed"
     settings = analysis_settings(args.agent) if args.agent else None
     kwargs: dict[str, Any] = {
         "no_div": args.no_div,
-        "initial_length": args.initial_length,
         "overrides": overrides or None,
     }
     from motorsynergy.experiments.analyze import one_line_warnings

@@ -11,7 +11,9 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
+from motorsynergy.cli._options import Options, build
 from motorsynergy.errors import MotorsynergyError
+from motorsynergy.rollouts.config import CollectConfig
 
 _DESCRIPTION = (
     "Deterministic, seeded rollouts of every checkpoint of a run (rollouts/<epoch>.npz). Checkpoints "
@@ -19,7 +21,10 @@ _DESCRIPTION = (
     "and collected again."
 )
 
-__all__ = ["find_runs", "register"]
+__all__ = ["OPTIONS", "find_runs", "register"]
+
+#: The flags of :class:`CollectConfig` (``--n-episodes``, ``--n-steps``, ``--seed``; the old names stay aliases).
+OPTIONS = Options(CollectConfig, alias={"n_episodes": "episodes", "n_steps": "steps"})
 
 
 def find_runs(path: Path) -> list[Path]:
@@ -42,9 +47,8 @@ def _handler(args: argparse.Namespace) -> int:
     prefer_single_threaded_xla()
     prefer_sync_dispatch()  # before any JAX computation: this process only evaluates policies
     from motorsynergy.experiments import Progress, collect_run
-    from motorsynergy.rollouts import CollectConfig
 
-    config = CollectConfig(n_episodes=args.episodes, n_steps=args.steps, seed=args.seed)
+    config = build(CollectConfig, OPTIONS.values(args), where="command line")
     progress = Progress(verbose=args.verbose)
     for target in args.run:
         runs = find_runs(Path(target))
@@ -68,14 +72,9 @@ def register(subparsers: argparse._SubParsersAction) -> None:
                         help="collect checkpoints whose epoch is a multiple of K (default: all)")
     parser.add_argument("--epochs", type=int, nargs="+", default=None, metavar="E",
                         help="collect exactly these checkpoint epochs instead")
-    parser.add_argument("--n-episodes", "--episodes", dest="episodes", type=int, default=10,
-                        help="rollouts per checkpoint (default 10; the key n_episodes of a config file)")
-    parser.add_argument("--n-steps", "--steps", dest="steps", type=int, default=1000,
-                        help="maximum steps per rollout (default 1000; the key n_steps)")
-    parser.add_argument("--seed", type=int, default=1_000_000,
-                        help="episode i is reset with seed SEED+i (default 1000000); recorded in each file")
     parser.add_argument("--all-checkpoints", action="store_true",
                         help="also collect checkpoints off the --checkpoint-every grid (such as the one an "
                              "interruption writes); default: the grid and the final epoch only")
     parser.add_argument("-v", "--verbose", action="store_true", help="also list checkpoints already collected")
+    OPTIONS.add_to(parser, "collection (the fields of a config file's [collect] table)")
     parser.set_defaults(func=_handler)

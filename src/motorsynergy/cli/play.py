@@ -4,10 +4,13 @@ from __future__ import annotations
 
 import argparse
 
-__all__ = ["register"]
+from motorsynergy.cli._options import Options, build
+from motorsynergy.rollouts.config import PlayConfig
 
-# = motorsynergy.tasks.camera.VIEWS, not imported so that --help stays fast
-_CAMERAS = "side, three-quarter, top, tracking"
+__all__ = ["OPTIONS", "register"]
+
+#: The flags of :class:`PlayConfig` (``--checkpoint`` for its ``epoch``).
+OPTIONS = Options(PlayConfig, rename={"epoch": "checkpoint"})
 
 
 def register(subparsers: argparse._SubParsersAction) -> None:
@@ -21,26 +24,17 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     )
     parser.add_argument("run", metavar="RUN", help="run folder results/<experiment>/<env-id>/<algo>/seed-<k>, "
                         "or one of its checkpoint folders")
-    parser.add_argument("--checkpoint", type=int, metavar="EPOCH", help="epoch to play (default: the last)")
-    parser.add_argument("--episodes", type=int, default=1, help="episodes, one after the other (default 1)")
-    parser.add_argument("--steps", type=int, default=1000, help="steps per episode at most (default 1000)")
     parser.add_argument("-o", "--output", help="video file (.mp4 or .gif); default RUN/videos/<epoch:06d>.mp4")
-    parser.add_argument("--camera", metavar="VIEW",
-                        help=f"one of {_CAMERAS} (default: tracking, the body's own view)")
-    parser.add_argument("--width", type=int, default=480)
-    parser.add_argument("--height", type=int, default=480)
-    parser.add_argument("--seed", type=int, help="episode i is reset with SEED + i (default: the seeds the "
-                        "collection recorded in rollouts/<epoch>.npz, else 1000000 + i)")
+    OPTIONS.add_to(parser, "what to record")
     parser.set_defaults(func=_run)
 
 
 def _run(args: argparse.Namespace) -> int:
-    from motorsynergy.rollouts.video import PlayConfig, plan_play, play_headless
+    from motorsynergy.rollouts.video import plan_play, play_headless
 
-    config = PlayConfig(epoch=args.checkpoint, episodes=args.episodes, steps=args.steps, camera=args.camera,
-                        width=args.width, height=args.height, seed=args.seed)
+    config = build(PlayConfig, OPTIONS.values(args), where="command line")
     plan = plan_play(args.run, args.output, config)
     print(f"playing epoch {plan.epoch} of {plan.run_dir} ({plan.env_id}) into {plan.output}", flush=True)
     backend = play_headless(plan)
-    print(f"wrote {plan.output} ({args.width}x{args.height}, {backend})")
+    print(f"wrote {plan.output} ({config.width}x{config.height}, {backend})")
     return 0

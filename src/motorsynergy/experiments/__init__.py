@@ -12,8 +12,7 @@ is the README's main job.
 
 from __future__ import annotations
 
-import importlib
-from typing import Any
+from motorsynergy._lazy import lazy_attributes
 
 #: name -> module: loaded on first use, so that the configs stay cheap to import (command-line help).
 _WHERE = {
@@ -45,7 +44,4 @@ __all__ = [
 ]
 
 
-def __getattr__(name: str) -> Any:
-    if name in _WHERE:
-        return getattr(importlib.import_module(f"{__name__}.{_WHERE[name]}"), name)
-    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+__getattr__ = lazy_attributes(__name__, _WHERE)

@@ -14,8 +14,9 @@ Importing this package imports neither numpy nor matplotlib; the drawing modules
 
 from __future__ import annotations
 
-import importlib
 from typing import Any
+
+from motorsynergy._lazy import lazy_attributes
 
 __all__ = [
     "KINDS",
@@ -49,10 +50,7 @@ _LAZY = {
 }
 
 
-def __getattr__(name: str) -> Any:  # PEP 562: import numpy and the tables' readers only when used
-    if name in _LAZY:
-        return getattr(importlib.import_module(f"motorsynergy.plots.{_LAZY[name]}"), name)
-    raise AttributeError(f"module 'motorsynergy.plots' has no attribute {name!r}")
+__getattr__ = lazy_attributes(__name__, _LAZY)
 
 
 def save_figure(fig: Any, path: Any, **options: Any) -> Any:

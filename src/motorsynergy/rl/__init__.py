@@ -12,8 +12,7 @@ algorithms are looked up in :mod:`motorsynergy.rl.registry`.
 
 from __future__ import annotations
 
-import importlib
-from typing import Any
+from motorsynergy._lazy import lazy_attributes
 
 #: name -> module: the API loads lazily (importing JAX takes seconds), so that the configs
 #: (``motorsynergy.rl.sac.config`` ...) can be read by the command-line help without it.
@@ -48,7 +47,4 @@ __all__ = [
 ]
 
 
-def __getattr__(name: str) -> Any:
-    if name in _WHERE:
-        return getattr(importlib.import_module(f"{__name__}.{_WHERE[name]}"), name)
-    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+__getattr__ = lazy_attributes(__name__, _WHERE)

@@ -19,8 +19,7 @@ up, in :mod:`motorsynergy.experiments`.
 
 from __future__ import annotations
 
-import importlib
-from typing import Any
+from motorsynergy._lazy import lazy_attributes
 
 #: name -> module: loaded on first use, so that ``CollectConfig`` is cheap to import (command-line help).
 _WHERE = {
@@ -46,7 +45,4 @@ __all__ = [
 ]
 
 
-def __getattr__(name: str) -> Any:
-    if name in _WHERE:
-        return getattr(importlib.import_module(f"{__name__}.{_WHERE[name]}"), name)
-    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+__getattr__ = lazy_attributes(__name__, _WHERE)

@@ -1,4 +1,5 @@
-"""How checkpoints are rolled out: episodes, length, reset seeds (a light module: no JAX, no MuJoCo)."""
+"""How checkpoints are rolled out (episodes, length, reset seeds) and played into videos: the configs of
+``collect`` and ``play``, whose flags are generated from them (a light module: no JAX, no MuJoCo)."""
 
 from __future__ import annotations
 
@@ -6,7 +7,7 @@ from dataclasses import dataclass
 
 from motorsynergy.errors import MotorsynergyError
 
-__all__ = ["CollectConfig"]
+__all__ = ["CollectConfig", "PlayConfig"]
 
 
 @dataclass(frozen=True)
@@ -40,3 +41,34 @@ class CollectConfig:
 
     def as_dict(self) -> dict[str, int]:
         return {"n_episodes": int(self.n_episodes), "n_steps": int(self.n_steps), "seed": int(self.seed)}
+
+
+@dataclass(frozen=True)
+class PlayConfig:
+    """What to record (``motorsynergy play`` options)."""
+
+    epoch: int | None = None
+    """checkpoint epoch to play; None: the last complete checkpoint."""
+    episodes: int = 1
+    """episodes recorded one after the other into the same video."""
+    steps: int = 1000
+    """steps per episode at most (paper episodes last 1000 steps); an episode that ends stops earlier."""
+    camera: str | None = None
+    """one of :data:`motorsynergy.tasks.camera.VIEWS`; None: the body's tracking view."""
+    width: int = 480
+    """video width in pixels."""
+    height: int = 480
+    """video height in pixels."""
+    seed: int | None = None
+    """episode ``i`` is reset with ``seed + i``; None: the seeds of the checkpoint's rollout file, if any,
+    else those of :class:`~motorsynergy.rollouts.CollectConfig` (``1000000 + i``)."""
+
+    def __post_init__(self) -> None:
+        for name in ("episodes", "steps", "width", "height"):
+            value = getattr(self, name)
+            if int(value) < 1:
+                raise MotorsynergyError(f"{name} must be >= 1, got {value}", where=f"--{name}")
+        if self.camera is not None:
+            from motorsynergy.tasks.camera import check_view
+
+            check_view(self.camera)

@@ -32,38 +32,10 @@ import numpy as np
 from motorsynergy.errors import MotorsynergyError
 from motorsynergy.fileio import read_json
 from motorsynergy.rollouts.collect import CollectConfig
+from motorsynergy.rollouts.config import PlayConfig
 from motorsynergy.rundata import rollout_path
 
 __all__ = ["PlayConfig", "PlayPlan", "PlayResult", "default_video_path", "plan_play", "play", "play_headless"]
-
-
-@dataclass(frozen=True)
-class PlayConfig:
-    """What to record (``motorsynergy play`` options)."""
-
-    epoch: int | None = None
-    """checkpoint epoch; None: the last complete checkpoint."""
-    episodes: int = 1
-    """episodes recorded one after the other into the same video."""
-    steps: int = 1000
-    """steps per episode at most (paper episodes last 1000 steps); an episode that ends stops earlier."""
-    camera: str | None = None
-    """one of :data:`motorsynergy.tasks.camera.VIEWS`; None: the body's tracking view."""
-    width: int = 480
-    height: int = 480
-    seed: int | None = None
-    """episode ``i`` is reset with ``seed + i``; None: the seeds of the checkpoint's rollout file, if any,
-    else those of :class:`~motorsynergy.rollouts.CollectConfig` (``1000000 + i``)."""
-
-    def __post_init__(self) -> None:
-        for name in ("episodes", "steps", "width", "height"):
-            value = getattr(self, name)
-            if int(value) < 1:
-                raise MotorsynergyError(f"{name} must be >= 1, got {value}", where=f"--{name}")
-        if self.camera is not None:
-            from motorsynergy.tasks.camera import check_view
-
-            check_view(self.camera)
 
 
 @dataclass(frozen=True)

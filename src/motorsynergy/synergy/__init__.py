@@ -22,27 +22,35 @@ See ``docs/synergy.md`` for every formula and where the papers' R² differs from
 
 from __future__ import annotations
 
-from motorsynergy.synergy.analysis import (
-    SYNERGY_COLUMNS,
-    CheckpointSynergy,
-    analyze_array,
-    analyze_checkpoint,
-    analyze_experiment,
-    analyze_run,
-)
-from motorsynergy.synergy.area import area_under_curve, reference_simpson_weights
-from motorsynergy.synergy.criteria import SynergyCount, synergy_count
-from motorsynergy.synergy.decompose import (
-    SynergyDecomposition,
-    spatial_synergy,
-    spatiotemporal_synergy,
-    temporal_synergy,
-)
-from motorsynergy.synergy.legacy import import_legacy, parse_legacy_name
-from motorsynergy.synergy.performance import divergent_checkpoints, performance_indices
-from motorsynergy.synergy.settings import AnalysisSettings, analysis_settings
-from motorsynergy.synergy.similarity import SynergySimilarity, synergy_similarity
-from motorsynergy.synergy.summary import summarize_experiment
+from motorsynergy._lazy import lazy_attributes
+
+#: name -> module: the API loads lazily (scipy takes a second), so that ``motorsynergy --help`` can build the
+#: analysis flags from :class:`AnalysisSettings` without it.
+_WHERE = {
+    "SYNERGY_COLUMNS": "analysis",
+    "CheckpointSynergy": "analysis",
+    "analyze_array": "analysis",
+    "analyze_checkpoint": "analysis",
+    "analyze_experiment": "analysis",
+    "analyze_run": "analysis",
+    "area_under_curve": "area",
+    "reference_simpson_weights": "area",
+    "SynergyCount": "criteria",
+    "synergy_count": "criteria",
+    "SynergyDecomposition": "decompose",
+    "spatial_synergy": "decompose",
+    "spatiotemporal_synergy": "decompose",
+    "temporal_synergy": "decompose",
+    "import_legacy": "legacy",
+    "parse_legacy_name": "legacy",
+    "divergent_checkpoints": "performance",
+    "performance_indices": "performance",
+    "AnalysisSettings": "settings",
+    "analysis_settings": "settings",
+    "SynergySimilarity": "similarity",
+    "synergy_similarity": "similarity",
+    "summarize_experiment": "summary",
+}
 
 __all__ = [
     "SYNERGY_COLUMNS",
@@ -69,3 +77,5 @@ __all__ = [
     "synergy_similarity",
     "temporal_synergy",
 ]
+
+__getattr__ = lazy_attributes(__name__, _WHERE)
