@@ -28,10 +28,10 @@ ALLOWED: dict[str, set[str]] = {
     "rollouts": {"_lazy", "errors", "fileio", "infokeys", "rundata", "rl", "tasks"},
     "plots": {"_lazy", "errors", "fileio", "infokeys", "rundata", "synergy"},  # tables in, matplotlib figures out
     "report": {"errors", "fileio", "infokeys", "rundata", "synergy", "plots"},
-    "experiments": {"_lazy", "errors", "fileio", "infokeys", "rundata", "rl", "tasks", "bodies", "rollouts", "synergy",
-                    "plots", "report"},
-    "cli": {"_lazy", "errors", "fileio", "infokeys", "rundata", "rl", "tasks", "bodies", "rollouts", "synergy", "plots",
-            "report", "experiments"},
+    "experiments": {"_lazy", "errors", "fileio", "infokeys", "rundata", "rl", "tasks", "bodies", "rollouts",
+                    "synergy", "plots", "report"},
+    "cli": {"_lazy", "errors", "fileio", "infokeys", "rundata", "rl", "tasks", "bodies", "rollouts", "synergy",
+            "plots", "report", "experiments"},
     "__init__": {"errors", "tasks"},
     "__main__": {"cli"},
 }

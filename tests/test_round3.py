@@ -252,5 +252,7 @@ def test_the_collection_flags_carry_the_config_keys_name(flag):
     args = build_parser("run").parse_args(["run", "--env", "VA4dof-Energy0-v0", flag, "7", "--n-steps", "300"])
     values = config_from_args(args, _options(), PipelineConfig, "train")  # the values, by config key
     assert values["collect"] == {"n_episodes": 7, "n_steps": 300}
+    from motorsynergy.cli.collect import OPTIONS
+
     collect = build_parser("collect").parse_args(["collect", "run-folder", flag, "4"])
-    assert collect.episodes == 4
+    assert OPTIONS.values(collect) == {"n_episodes": 4}  # flags generated from CollectConfig

@@ -1,6 +1,7 @@
 """The synergy settings table against the tasks layer: for every shipped env id's analysis agent, the
 action dimension matches, and the distance rule's x_speed_index reads the root x velocity qvel[0] from
-the observation and equals the recorded ``root_x_velocity`` info term bit for bit. (The synergy library itself never imports tasks; only this test does.)"""
+the observation and equals the recorded ``root_x_velocity`` info term bit for bit. (The synergy library
+itself never imports tasks; only this test does.)"""
 
 from __future__ import annotations
 

@@ -313,8 +313,9 @@ class Options:
     def values(self, args: argparse.Namespace) -> dict[str, Any]:
         """The flags given on the command line as a nested dict (``{"algo_config": {"actor_lr": 1e-3}}``)."""
         out: dict[str, Any] = {}
+        mine = {"cfg:" + flag.path for flag in self.flags}  # a parser may hold the flags of several Options
         for key, value in vars(args).items():
-            if key.startswith("cfg:"):
+            if key in mine:
                 bad = next((v for v in (value if isinstance(value, list) else [value]) if isinstance(v, _Invalid)),
                            None)
                 if bad is not None:

@@ -11,7 +11,16 @@ from __future__ import annotations
 
 import argparse
 
-__all__ = ["register"]
+from motorsynergy.cli._options import Options, build
+from motorsynergy.plots.options import FigureOptions
+
+__all__ = ["OPTIONS", "register"]
+
+#: The flags of :class:`FigureOptions`; each kind receives the ones its function takes.
+OPTIONS = Options(FigureOptions)
+#: Flag field -> the figure functions' keyword it sets.
+_KEYWORD = {"epoch": "epoch", "definition": "definition", "pure": "performance", "joint_names": "joint_names",
+            "metrics": "metrics"}
 
 _DESCRIPTION = (
     "Draw one figure type from the tables of runs (synergy.csv, synergy_long.csv, progress.csv, rollouts). "
@@ -39,9 +48,10 @@ def _plot_synergy_file(args: argparse.Namespace) -> int:
                                 where="RESULTS", fix="e.g. `motorsynergy synergy emg.csv --save-synergies "
                                 "emg.npz`, then `motorsynergy plot synergies emg.npz`")
     path = Path(args.results[0])
-    fig = draw_synergy_file(load_synergies(path), channel_names=args.joint_names, title=path.name)
+    figure = build(FigureOptions, OPTIONS.values(args), where="command line")
+    fig = draw_synergy_file(load_synergies(path), channel_names=figure.joint_names, title=path.name)
     out = args.output or f"{path.with_suffix('')}.synergies.png"
-    for written in save_figure(fig, out, vector=None if args.png_only else "svg", dpi=args.dpi):
+    for written in save_figure(fig, out, vector=None if figure.png_only else "svg", dpi=figure.dpi):
         print(written)
     return 0
 
@@ -66,9 +76,18 @@ def _handler(args: argparse.Namespace) -> int:
         )
     kind = get_kind(args.kind)
     from motorsynergy.plots import draw, figure_notes, groups_from, save_figure
+    from motorsynergy.plots.kinds import kind_options
 
+    given = OPTIONS.values(args)
+    figure = build(FigureOptions, given, where="command line")
+    accepted = kind_options(kind)
+    refused = [f"--{name.replace('_', '-')}" for name in given
+               if name in _KEYWORD and _KEYWORD[name] not in accepted]
+    if refused:
+        raise MotorsynergyError(f"{kind.name} takes no {', '.join(refused)}", where="plot",
+                                fix=f"leave it out; {kind.name} takes {', '.join(accepted) or 'no options'}")
+    options = {k: v for k, v in figure.drawing_options().items() if k in accepted}
     groups = groups_from(args.results)
-    options: dict = {}
     if kind.takes == "run":
         runs = [r for g in groups for r in g.runs]
         if len(runs) > 1 and args.run is None:
@@ -79,27 +98,17 @@ def _handler(args: argparse.Namespace) -> int:
                 fix="pass one run folder, or choose with --run N (0 = the first)",
             )
         target = runs[args.run or 0] if (args.run or 0) < len(runs) else runs[-1]
-        if kind.name != "r2-curves":
-            options["epoch"] = args.epoch
-        if kind.name in ("spatial-components", "spatiotemporal-components", "reconstruction"):
+        if kind.joint_labels and "joint_names" not in options:
             from motorsynergy.experiments.report import env_joint_names
 
-            names = args.joint_names or env_joint_names(target.env_id, target.meta.get("env_kwargs"))
+            names = env_joint_names(target.env_id, target.meta.get("env_kwargs"))
             if names:
                 options["joint_names"] = names
     else:
         target = groups
-        if args.pure and kind.name in ("development", "performance-bars", "asa-vs-p", "p-vs-asa"):
-            options["performance"] = "PP"
-    if kind.name == "r2-curves":
-        options["definition"] = args.definition
-    if args.metrics:
-        if kind.name != "learning-curves":
-            raise MotorsynergyError("--metrics is for learning-curves", where="--metrics", fix="leave it out")
-        options["metrics"] = tuple(args.metrics)
     fig = draw(kind, target, **options)
     out = args.output or f"{kind.name}.png"
-    for path in save_figure(fig, out, vector=None if args.png_only else "svg", dpi=args.dpi):
+    for path in save_figure(fig, out, vector=None if figure.png_only else "svg", dpi=figure.dpi):
         print(path)
     for note in figure_notes(fig):
         print(f"note: {note}")
@@ -115,26 +124,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     parser.add_argument("-o", "--output", metavar="FILE", help="output file, .png/.svg/.pdf (default KIND.png)")
     parser.add_argument("--list", action="store_true", help="name every figure kind with one line each")
     parser.add_argument(
-        "--epoch", type=int, default=None, help="checkpoint of one-run figures (default: the last)"
-    )
-    parser.add_argument(
         "--run", type=int, default=None, metavar="N", help="which run of RESULTS for one-run figures"
     )
-    parser.add_argument(
-        "--definition",
-        choices=("reference", "vaf"),
-        default="reference",
-        help="R² of r2-curves: the papers' (default) or the standard VAF",
-    )
-    parser.add_argument("--pure", action="store_true", help="pure performance PP, PPI instead of P, PI")
-    parser.add_argument(
-        "--joint-names", nargs="+", default=None, metavar="NAME",
-        help="joint labels of one-run figures (channel names of a synergy file)"
-    )
-    parser.add_argument(
-        "--metrics", nargs="+", default=None, metavar="M",
-        help="learning-curves panels (default SA P PI PxPI; also 'Spatial area', E, PP, PPI)",
-    )
-    parser.add_argument("--dpi", type=int, default=200, help="PNG resolution (default 200)")
-    parser.add_argument("--png-only", action="store_true", help="write the PNG only (no SVG)")
+    OPTIONS.add_to(parser, "figure options (each kind takes those its function has)")
     parser.set_defaults(func=_handler)

@@ -9,9 +9,16 @@ from __future__ import annotations
 
 import argparse
 
+from motorsynergy.cli._options import Options, build
 from motorsynergy.errors import MotorsynergyError
+from motorsynergy.synergy.options import CountThresholds, NMFOptions
 
-__all__ = ["register"]
+__all__ = ["COUNT_OPTIONS", "NMF_OPTIONS", "register"]
+
+#: The flags of :class:`NMFOptions` (``--split-signs``, ``--restarts``, ``--seed``, ``--tol``, ``--max-iter``).
+NMF_OPTIONS = Options(NMFOptions, rename={"split": "split-signs"})
+#: The flags of :class:`CountThresholds` (``--vaf-threshold``, ``--channel-threshold``).
+COUNT_OPTIONS = Options(CountThresholds)
 
 
 def parse_window(text: str) -> tuple[int, int | None]:
@@ -51,19 +58,6 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         "(spatial only; negative data is refused unless --split-signs)",
     )
     parser.add_argument(
-        "--split-signs",
-        action="store_true",
-        help="nmf: split every channel into its positive and negative parts first (for signed data)",
-    )
-    parser.add_argument("--restarts", type=int, default=10, help="nmf: random restarts per k (default 10)")
-    parser.add_argument("--seed", type=int, default=0, help="nmf: seed of the restarts (default 0)")
-    parser.add_argument("--tol", type=float, default=1e-4, help="nmf: convergence tolerance (default 1e-4)")
-    parser.add_argument("--max-iter", type=int, default=500, help="nmf: iteration cap per fit (default 500)")
-    parser.add_argument("--vaf-threshold", type=float, default=0.90, help="VAF criterion (default 0.90)")
-    parser.add_argument(
-        "--channel-threshold", type=float, default=0.75, help="per-channel VAF criterion (default 0.75)"
-    )
-    parser.add_argument(
         "--save-synergies",
         metavar="FILE.npz",
         default=None,
@@ -96,6 +90,8 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     )
     parser.add_argument("--key", default=None, help="array to use in an .npz holding several")
     parser.add_argument("-o", "--out", default=None, help="output CSV (default: FILE.<type>.<method>.synergy.csv)")
+    NMF_OPTIONS.add_to(parser, "nmf (with --method nmf)")
+    COUNT_OPTIONS.add_to(parser, "how many synergies")
     parser.set_defaults(func=_run)
 
 
@@ -111,16 +107,17 @@ def _run(args: argparse.Namespace) -> int:
         raise MotorsynergyError(
             f"--method {args.method} needs --type spatial", where="--method", fix="use --type spatial"
         )
-    if args.split_signs and args.method != "nmf":
-        raise MotorsynergyError("--split-signs applies to --method nmf", where="--split-signs",
-                                fix="add --method nmf, or drop --split-signs")
+    given_nmf = NMF_OPTIONS.values(args)
+    if given_nmf and args.method != "nmf":
+        flags = ", ".join(f.names[-1] for f in NMF_OPTIONS.flags if f.path in given_nmf)
+        raise MotorsynergyError(f"{flags} applies to --method nmf", where="command line",
+                                fix="add --method nmf, or drop the nmf options")
     if args.k is not None and args.save_synergies is None:
         raise MotorsynergyError("--k chooses the synergies to save", where="--k",
                                 fix="add --save-synergies FILE.npz")
-    nmf_options = None
-    if args.method == "nmf":
-        nmf_options = {"split": args.split_signs, "restarts": args.restarts, "seed": args.seed, "tol": args.tol,
-                       "max_iter": args.max_iter}
+    nmf = build(NMFOptions, given_nmf, where="command line")
+    counts = build(CountThresholds, COUNT_OPTIONS.values(args), where="command line")
+    nmf_options = nmf.as_kwargs() if args.method == "nmf" else None
     dec, out = synergy_of_file(
         args.file,
         args.kind,
@@ -134,7 +131,7 @@ def _run(args: argparse.Namespace) -> int:
         nmf_options=nmf_options,
         save=args.save_synergies,
         save_k=args.k,
-        vaf_threshold=args.vaf_threshold,
+        vaf_threshold=counts.vaf_threshold,
     )
     n, t, d = dec.centred.shape
     window = f"steps {start}..{start + length - 1}" if length is not None else f"steps {start} to the end"
@@ -149,8 +146,8 @@ def _run(args: argparse.Namespace) -> int:
         print(f"  k={k:<3d} R²={value:.6f}{extra}")
     print(f"  area = {dec.area(args.definition):.6f}")
     if dec.fits is not None:
-        print(f"  nmf: tol {args.tol:g}, max_iter {args.max_iter}, seed {args.seed}")
-    count = dec.synergy_count(args.vaf_threshold, args.channel_threshold)
+        print(f"  nmf: tol {nmf.tol:g}, max_iter {nmf.max_iter}, seed {nmf.seed}")
+    count = dec.synergy_count(counts.vaf_threshold, counts.channel_threshold)
     print(f"  number of synergies: VAF >= {count.vaf_threshold:g}: {_k(count.vaf)}; every channel >= "
           f"{count.channel_threshold:g} too: {_k(count.channel_vaf)}; knee: {_k(count.knee)}")
     from motorsynergy.synergy.tool import area_path

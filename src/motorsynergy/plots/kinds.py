@@ -20,7 +20,7 @@ from typing import Any
 
 from motorsynergy.errors import MotorsynergyError
 
-__all__ = ["KINDS", "Kind", "draw", "get_kind", "register_kind", "report_kinds"]
+__all__ = ["KINDS", "Kind", "draw", "get_kind", "kind_options", "register_kind", "report_kinds"]
 
 
 @dataclass(frozen=True)
@@ -220,10 +220,24 @@ def get_kind(name: str) -> Kind:
 def draw(kind: str | Kind, target: Any, **options: Any) -> Any:
     """Draw figure ``kind`` of ``target`` (a list of groups, or one run) and return the Figure."""
     kind = get_kind(kind) if isinstance(kind, str) else kind
+    return _function(kind)(target, **{**kind.defaults, **options})
+
+
+def _function(kind: Kind) -> Any:
     module, function = kind.function.split(":")
     path = module if "." in module else f"motorsynergy.plots.{module}"
-    fn = getattr(importlib.import_module(path), function)
-    return fn(target, **{**kind.defaults, **options})
+    return getattr(importlib.import_module(path), function)
+
+
+def kind_options(kind: str | Kind) -> tuple[str, ...]:
+    """The keyword options the kind's function takes (besides its target), read from its signature: the
+    options ``plot`` passes to it (imports the drawing module)."""
+    import inspect
+
+    kind = get_kind(kind) if isinstance(kind, str) else kind
+    parameters = list(inspect.signature(_function(kind)).parameters.values())[1:]
+    return tuple(p.name for p in parameters if p.kind in (p.KEYWORD_ONLY, p.POSITIONAL_OR_KEYWORD)
+                 and p.name not in kind.defaults)
 
 
 def register_kind(kind: Kind) -> Kind:
