@@ -13,14 +13,13 @@ stay fast; :func:`draw` imports the drawing module only when a figure is made.
 
 from __future__ import annotations
 
-import importlib
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
 from typing import Any
 
 from motorsynergy.errors import MotorsynergyError
 
-__all__ = ["KINDS", "Kind", "draw", "get_kind", "kind_options", "register_kind", "report_kinds"]
+__all__ = ["KINDS", "Kind", "draw", "get_kind", "kind_options", "register_kind", "report_kinds", "unregister_kind"]
 
 
 @dataclass(frozen=True)
@@ -29,8 +28,8 @@ class Kind:
 
     name: str
     function: str
-    """``module:function``: a module under ``motorsynergy.plots`` (``"summary:synergy_bars"``) or any importable
-    module by its dotted name (``"my_package.figures:jerk"``)."""
+    """``module:function``: a module of ``motorsynergy.plots`` (``"summary:synergy_bars"``) or any importable
+    module by its name (``"my_figures:final_p"``)."""
     takes: str
     """``"groups"`` (any number of runs, grouped) or ``"run"`` (one run, one checkpoint)."""
     summary: str
@@ -202,6 +201,9 @@ KINDS: list[Kind] = [
 ]
 
 
+_BUILT_IN = tuple(KINDS)
+
+
 def get_kind(name: str) -> Kind:
     """The kind called ``name``; an unknown name lists the known ones."""
     for kind in KINDS:
@@ -224,8 +226,11 @@ def draw(kind: str | Kind, target: Any, **options: Any) -> Any:
 
 
 def _function(kind: Kind) -> Any:
+    import importlib.util
+
     module, function = kind.function.split(":")
-    path = module if "." in module else f"motorsynergy.plots.{module}"
+    own = f"motorsynergy.plots.{module}"
+    path = own if "." not in module and importlib.util.find_spec(own) is not None else module
     return getattr(importlib.import_module(path), function)
 
 
@@ -254,6 +259,11 @@ def register_kind(kind: Kind) -> Kind:
                                 fix="pick another name")
     KINDS.append(kind)
     return kind
+
+
+def unregister_kind(name: str) -> None:
+    """Remove a kind added by :func:`register_kind` (the built-in kinds stay)."""
+    KINDS[:] = [k for k in KINDS if k.name != name or k in _BUILT_IN]
 
 
 def report_kinds(takes: str) -> list[Kind]:

@@ -20,7 +20,7 @@ from typing import Any
 
 from motorsynergy.errors import MotorsynergyError
 
-__all__ = ["Algorithm", "algorithm_names", "config_types", "get_algorithm", "register"]
+__all__ = ["Algorithm", "algorithm_names", "config_types", "get_algorithm", "register", "unregister"]
 
 
 @dataclass(frozen=True)
@@ -59,6 +59,11 @@ def register(algorithm: Algorithm) -> Algorithm:
                                 fix="pick another name")
     _REGISTRY[algorithm.name] = algorithm
     return algorithm
+
+
+def unregister(name: str) -> None:
+    """Remove a registered algorithm (a built-in one comes back on the next lookup)."""
+    _REGISTRY.pop(name, None)
 
 
 def _builtin_packages() -> list[str]:

@@ -29,6 +29,7 @@ from motorsynergy.tasks.registry import (
     register_agent,
     resolve,
     resolve_env,
+    unregister_agent,
 )
 
 __all__ = [
@@ -52,6 +53,7 @@ __all__ = [
     "register_agent",
     "resolve",
     "resolve_env",
+    "unregister_agent",
 ]
 
 

@@ -35,6 +35,7 @@ import numpy as np
 from motorsynergy import bodies
 from motorsynergy.errors import MotorsynergyError
 from motorsynergy.infokeys import APPLIED_ACTION, ROOT_X_VELOCITY
+from motorsynergy.tasks import terms
 
 __all__ = ["CONTACT_FORCES", "REQUIREMENTS", "BodyEnv", "Reward", "TaskInfo", "add_marker"]
 
@@ -132,6 +133,10 @@ class BodyEnv(gym.Env):
     ) -> None:
         body = body or self.default_body
         body_params = dict(body_params or {})
+        self.added_terms = terms.added_terms(type(self))  # reward terms registered beside the family's own
+        for term in self.added_terms:
+            setattr(self, str(term.weight), float(task_params.pop(str(term.weight), term.default_weight)))
+        self.last_step: tuple[np.ndarray, np.ndarray] | None = None
         self._check_task_params(body, task_params)
         frame_skip = self.default_frame_skip if frame_skip is None else frame_skip
         if contact_forces not in CONTACT_FORCES:
@@ -209,6 +214,7 @@ class BodyEnv(gym.Env):
                 if p.kind == p.KEYWORD_ONLY or (p.kind == p.POSITIONAL_OR_KEYWORD and p.name not in ("self",)):
                     out[p.name] = None if p.default is inspect.Parameter.empty else p.default
         out.pop("body_params", None)
+        out.update({str(t.weight): t.default_weight for t in terms.added_terms(cls)})
         return out
 
     def _check_task_params(self, body: str, task_params: Mapping[str, Any]) -> None:
@@ -296,6 +302,8 @@ class BodyEnv(gym.Env):
         applied = self._couple(a)
         self._pre_step()
         dtheta = self._simulate(applied)
+        if self.added_terms:
+            self.last_step = (applied, dtheta)
         reward, info = self._get_rew(a, applied, dtheta)
         info[APPLIED_ACTION] = applied
         if self._has_root:  # the analysis contract: the distance window reads this, not an observation index

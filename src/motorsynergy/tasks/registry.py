@@ -45,6 +45,7 @@ __all__ = [
     "register_agent",
     "resolve",
     "resolve_env",
+    "unregister_agent",
 ]
 
 #: Every paper env lasts exactly this many steps and never terminates (docs/reference.md, 'Ids and episodes').
@@ -92,6 +93,7 @@ ENV_SPECS: dict[str, EnvSpec] = {
     row.env_id: EnvSpec(row.env_id, row.family, row.kwargs, row.analysis_agent, row.paper, row.reduced_agent)
     for row in ID_TABLE
 }
+_SHIPPED = frozenset(ENV_SPECS)
 #: Family name -> the id whose settings :func:`make` uses for it: the first id of each domain (Energy0-v0 or the
 #: paper's base version).
 FAMILIES: dict[str, str] = {}
@@ -257,6 +259,16 @@ def make(env_id: str, **overrides: Any) -> gym.Env:
         raise
     except TypeError as exc:
         raise MotorsynergyError(f"bad parameters for {env_id!r}: {exc}", where=env_id) from exc
+
+
+def unregister_agent(env_id: str) -> None:
+    """Remove an id added by :func:`register_agent` (the shipped ids stay)."""
+    if env_id in ENV_SPECS and env_id not in _SHIPPED:
+        del ENV_SPECS[env_id]
+        for family, base in list(FAMILIES.items()):
+            if base == env_id:
+                del FAMILIES[family]
+        gym.registry.pop(gym_id(env_id), None)
 
 
 def register_agent(
