@@ -140,83 +140,93 @@ def rollout(
     to_env = _env_action_fn(policy)
     space = env_list[0].action_space
     low, high = np.asarray(space.low, dtype=np.float64), np.asarray(space.high, dtype=np.float64)
-    n_joints = int(np.prod(space.shape))
-    meta = metadata if metadata is not None else task_metadata(env_list[0])
-
     first = [env.reset(seed=int(seed))[0] for env, seed in zip(env_list, seeds, strict=True)]
     obs = np.stack([np.asarray(o, dtype=np.float64).ravel() for o in first])  # (N, O)
-    obs_dim = obs.shape[1]
-    observations = np.full((n, n_steps, obs_dim), np.nan)  # (n_episodes, n_steps, obs_dim)
-    actions: np.ndarray | None = None  # (n_episodes, n_steps, n_joints), dtype of the policy output
-    applied: np.ndarray | None = None  # (n_episodes, n_steps, joints of the body), at the first step
-    info_terms: dict[str, np.ndarray] = {}  # key -> (n_episodes, n_steps)
-    skipped: set[str] = set(_NOT_INFO_TERMS)
-    lengths = np.zeros(n, dtype=np.int64)
+    record = _Recorder(n, int(n_steps), obs.shape[1], int(np.prod(space.shape)))
     running = np.ones(n, dtype=bool)
-
     for t in range(int(n_steps)):
         batch = np.asarray(act_fn(obs.astype(policy_dtype)))  # TRY NOT TO MODIFY: one batched call per step
-        if actions is None:
-            if batch.shape != (n, n_joints):
-                raise MotorsynergyError(
-                    f"policy returned actions of shape {batch.shape}, expected ({n}, {n_joints}) "
-                    f"for {n} observations of shape ({obs_dim},)",
-                    where="rollout(policy=...)",
-                    fix="the policy must map (B, obs_dim) observations to (B, act_dim) actions",
-                )
-            dtype = batch.dtype if batch.dtype.kind == "f" else np.float64
-            actions = np.full((n, n_steps, n_joints), np.nan, dtype=dtype)
+        record.check_batch(batch)
         sent = np.clip(batch, low, high) if to_env is None else np.asarray(to_env(batch), dtype=np.float64)
         for i in np.flatnonzero(running):
-            env = env_list[i]
-            next_obs, reward, terminated, truncated, info = env.step(sent[i])
+            next_obs, reward, terminated, truncated, info = env_list[i].step(sent[i])
             obs[i] = np.asarray(next_obs, dtype=np.float64).ravel()
-            observations[i, t] = obs[i]
-            actions[i, t] = batch[i]
-            applied_action = info.get(APPLIED_ACTION)
-            value = sent[i] if applied_action is None else np.asarray(applied_action).ravel()
-            if applied is None:  # a synergy-space env applies more joint actions than it takes
-                applied = np.full((n, n_steps, value.shape[0]), np.nan)
-            applied[i, t] = value
-            for key, value in info.items():
-                if key in skipped:
-                    continue
-                column = info_terms.get(key)
-                if column is None:
-                    if not _is_scalar_term(value):
-                        skipped.add(key)
-                        continue
-                    column = info_terms[key] = np.full((n, n_steps), np.nan)
-                column[i, t] = value
-            if "reward" not in info:
-                column = info_terms.get("reward")
-                if column is None:
-                    column = info_terms["reward"] = np.full((n, n_steps), np.nan)
-                column[i, t] = reward
+            record.step(i, t, obs[i], batch[i], sent[i], reward, info)
             if terminated or truncated:
                 running[i] = False
-                lengths[i] = t + 1
+                record.lengths[i] = t + 1
         if not running.any():
             break
-    lengths[running] = int(n_steps)
+    record.lengths[running] = int(n_steps)
+    meta = metadata if metadata is not None else task_metadata(env_list[0])
+    return record.rollouts(int(epoch), seeds, meta)
 
-    longest = int(lengths.max())
-    assert actions is not None and applied is not None
-    info_out = {key: value[:, :longest] for key, value in info_terms.items()}
-    stats: dict[str, float] = {}
-    if ORI_REWARD in info_out and ENERGY in info_out:
-        pure_key = meta.pure_key if meta.pure_key in info_out else None
-        stats = episode_stats(info_out, lengths, pure_key=pure_key, speed_offset=meta.speed_offset)
-    return Rollouts(
-        actions=actions[:, :longest],
-        applied_actions=applied[:, :longest],
-        observations=observations[:, :longest],
-        lengths=lengths,
-        epoch=int(epoch),
-        reset_seeds=seeds,
-        info=info_out,
-        stats=stats,
-    )
+
+class _Recorder:
+    """The arrays of N episodes of at most ``n_steps``, filled one env step at a time (NaN past an end)."""
+
+    def __init__(self, n: int, n_steps: int, obs_dim: int, n_joints: int) -> None:
+        self.n, self.n_steps, self.obs_dim, self.n_joints = n, n_steps, obs_dim, n_joints
+        self.observations = np.full((n, n_steps, obs_dim), np.nan)
+        self.actions: np.ndarray | None = None  # (n, n_steps, n_joints), dtype of the policy output
+        self.applied: np.ndarray | None = None  # (n, n_steps, joints of the body), sized at the first step
+        self.info_terms: dict[str, np.ndarray] = {}  # key -> (n, n_steps)
+        self.skipped: set[str] = set(_NOT_INFO_TERMS)
+        self.lengths = np.zeros(n, dtype=np.int64)
+
+    def check_batch(self, batch: np.ndarray) -> None:
+        """The first batch sizes the action array; a policy of the wrong shape is refused."""
+        if self.actions is not None:
+            return
+        if batch.shape != (self.n, self.n_joints):
+            raise MotorsynergyError(
+                f"policy returned actions of shape {batch.shape}, expected ({self.n}, {self.n_joints}) "
+                f"for {self.n} observations of shape ({self.obs_dim},)",
+                where="rollout(policy=...)",
+                fix="the policy must map (B, obs_dim) observations to (B, act_dim) actions",
+            )
+        dtype = batch.dtype if batch.dtype.kind == "f" else np.float64
+        self.actions = np.full((self.n, self.n_steps, self.n_joints), np.nan, dtype=dtype)
+
+    def step(self, i: int, t: int, obs: np.ndarray, action: np.ndarray, sent: np.ndarray, reward: float,
+             info: Mapping[str, Any]) -> None:
+        """Episode ``i``'s step ``t``: its observation after the step, actions, and every scalar info term."""
+        assert self.actions is not None
+        self.observations[i, t] = obs
+        self.actions[i, t] = action
+        applied_action = info.get(APPLIED_ACTION)
+        value = sent if applied_action is None else np.asarray(applied_action).ravel()
+        if self.applied is None:  # a synergy-space env applies more joint actions than it takes
+            self.applied = np.full((self.n, self.n_steps, value.shape[0]), np.nan)
+        self.applied[i, t] = value
+        for key, term in info.items():
+            if key in self.skipped:
+                continue
+            column = self.info_terms.get(key)
+            if column is None:
+                if not _is_scalar_term(term):
+                    self.skipped.add(key)
+                    continue
+                column = self.info_terms[key] = np.full((self.n, self.n_steps), np.nan)
+            column[i, t] = term
+        if "reward" not in info:
+            column = self.info_terms.get("reward")
+            if column is None:
+                column = self.info_terms["reward"] = np.full((self.n, self.n_steps), np.nan)
+            column[i, t] = reward
+
+    def rollouts(self, epoch: int, seeds: np.ndarray, meta: TaskMetadata) -> Rollouts:
+        """The recorded episodes cut to the longest, with their statistics."""
+        longest = int(self.lengths.max())
+        assert self.actions is not None and self.applied is not None
+        info_out = {key: value[:, :longest] for key, value in self.info_terms.items()}
+        stats: dict[str, float] = {}
+        if ORI_REWARD in info_out and ENERGY in info_out:
+            pure_key = meta.pure_key if meta.pure_key in info_out else None
+            stats = episode_stats(info_out, self.lengths, pure_key=pure_key, speed_offset=meta.speed_offset)
+        return Rollouts(actions=self.actions[:, :longest], applied_actions=self.applied[:, :longest],
+                        observations=self.observations[:, :longest], lengths=self.lengths, epoch=epoch,
+                        reset_seeds=seeds, info=info_out, stats=stats)
 
 
 def collect_policy(

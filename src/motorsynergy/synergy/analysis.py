@@ -178,6 +178,30 @@ def analyze_run(
     """
     run = Path(run_dir)
     meta = read_run_json(run)
+    settings = _run_settings(run, meta, settings, overrides)
+    results, motion = _analyse_checkpoints(run, settings, initial_length)
+    if no_div:
+        p_training_order = np.array([ind["P"] for _, ind in reversed(results)])
+        drop = divergent_checkpoints(p_training_order, settings.div_rate)[::-1]
+        motion = [m for m, d in zip(motion, drop, strict=True) if not d]
+        results = [r for r, d in zip(results, drop, strict=True) if not d]
+    rows, long_rows = [], []
+    for result, ind in results:
+        name = f"C{result.epoch}"
+        rows.append({"Checkpoint": name, "Surface Area": result.spatiotemporal.area("reference"), **ind,
+                     "Spatial area": result.spatial.area("reference")})
+        long_rows.extend(_long_rows(name, result, ind))
+    out = synergy_csv_path(run, no_div=no_div)
+    write_csv(out.with_name(out.stem.replace("synergy", "synergy_long") + ".csv"), LONG_COLUMNS, long_rows)
+    write_checkpoint_table(checkpoint_table_path(run, no_div=no_div),
+                           [checkpoint_row(r, ind, m, epoch_length(meta)) for (r, ind), m in
+                            zip(results, motion, strict=True)])
+    return write_csv(out, SYNERGY_COLUMNS, rows)
+
+
+def _run_settings(run: Path, meta: Mapping[str, Any], settings: AnalysisSettings | None,
+                  overrides: Mapping[str, Any] | None) -> AnalysisSettings:
+    """The given settings, else those of run.json's ``analysis_agent``; then the overrides."""
     if settings is None:
         agent = meta.get("analysis_agent")
         if not agent:
@@ -187,8 +211,12 @@ def analyze_run(
                 fix='add it (e.g. "HC"), or pass settings explicitly',
             )
         settings = analysis_settings(str(agent))
-    if overrides:
-        settings = settings.replace(**overrides)
+    return settings.replace(**overrides) if overrides else settings
+
+
+def _analyse_checkpoints(run: Path, settings: AnalysisSettings, initial_length: int | None
+                         ) -> tuple[list[tuple[CheckpointSynergy, dict[str, float]]], list[dict[str, float]]]:
+    """Every checkpoint's analysis and indices, and its motion statistics, from the last to the first."""
     files = rollout_files(run)
     if not files:
         raise MotorsynergyError(
@@ -201,9 +229,9 @@ def analyze_run(
     carried = initial_length
     # final -> first, the reference order (docs/reference.md, 'Synergy CSV'), for the window carry-over ('Synergy
     # settings table')
-    for _epoch, path in reversed(files):
+    for epoch, path in reversed(files):
         rollouts = load_rollouts(path)
-        _check_origin(rollouts, _epoch, run, path)
+        _check_origin(rollouts, epoch, run, path)
         result = analyze_checkpoint(rollouts, settings, carried, where=str(path))
         carried = result.window.length
         indices = performance_indices(
@@ -213,29 +241,7 @@ def analyze_run(
         )
         results.append((result, indices))
         motion.append(motion_stats(rollouts, settings.dt))
-    if no_div:
-        p_training_order = np.array([ind["P"] for _, ind in reversed(results)])
-        drop = divergent_checkpoints(p_training_order, settings.div_rate)[::-1]
-        motion = [m for m, d in zip(motion, drop, strict=True) if not d]
-        results = [r for r, d in zip(results, drop, strict=True) if not d]
-    rows, long_rows = [], []
-    for result, ind in results:
-        name = f"C{result.epoch}"
-        rows.append(
-            {
-                "Checkpoint": name,
-                "Surface Area": result.spatiotemporal.area("reference"),
-                **ind,
-                "Spatial area": result.spatial.area("reference"),
-            }
-        )
-        long_rows.extend(_long_rows(name, result, ind))
-    out = synergy_csv_path(run, no_div=no_div)
-    write_csv(out.with_name(out.stem.replace("synergy", "synergy_long") + ".csv"), LONG_COLUMNS, long_rows)
-    write_checkpoint_table(checkpoint_table_path(run, no_div=no_div),
-                           [checkpoint_row(r, ind, m, epoch_length(meta)) for (r, ind), m in
-                            zip(results, motion, strict=True)])
-    return write_csv(out, SYNERGY_COLUMNS, rows)
+    return results, motion
 
 
 #: Columns of the tidy ``synergy_long.csv``.
