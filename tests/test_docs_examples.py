@@ -150,5 +150,8 @@ def test_an_algorithm_module_trains_and_its_own_learning_rate_field_takes_lr(tmp
         policy = load_policy(run / "checkpoints" / "000002")
         actions = np.asarray(policy.act(np.zeros((4, 3), np.float32)))
         assert actions.shape == (4, 1) and np.all(np.abs(actions) <= 1) and policy.algo == "ddpg"
+        from motorsynergy.rundata import read_run_json
+
+        assert read_run_json(run)["target_speed"] is None  # a Gymnasium env: no task, no target speed
     finally:
         unregister("ddpg")

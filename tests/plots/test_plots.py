@@ -172,6 +172,37 @@ def test_energy_and_returns_read_progress_csv(groups):
     assert [ax.get_ylabel() for ax in returns] == ["training return", "evaluation return"]
 
 
+def test_energy_from_progress_adds_the_speed_offset_and_refuses_runs_without_a_recorded_target(tmp_path):
+    """P = summed ori_reward + L v* for a speed task (docs/synergy.md); a run.json without target_speed (an
+    older run) cannot give P from progress.csv, so the figure draws the checkpoints' P instead and says why."""
+    import json
+
+    from motorsynergy.plots import groups_from
+    from motorsynergy.plots.development import _progress_pe
+    from motorsynergy.report.synthetic import make_synthetic_experiment
+    from motorsynergy.synergy.tables import read_csv
+
+    root = make_synthetic_experiment(tmp_path / "exp", seeds=(1,))
+    run = groups_from([str(root)])[0].runs[0]
+    meta = json.loads((run.path / "run.json").read_text())
+    rows = read_csv(run.path / "progress.csv")
+    ori = np.array([float(r["eval/ori_return_mean"]) for r in rows])
+    assert np.array_equal(_progress_pe(run)[1], ori)  # no target speed: P is the sum
+    with open(run.path / "progress.csv", encoding="utf-8") as handle:
+        text = handle.read()
+    lines = text.splitlines()
+    lines = [lines[0] + ",eval/length_mean"] + [line + ",1000.0" for line in lines[1:]]
+    (run.path / "progress.csv").write_text("\n".join(lines) + "\n")
+    (run.path / "run.json").write_text(json.dumps(meta | {"target_speed": 3.0}))
+    speed_run = groups_from([str(root)])[0].runs[0]
+    np.testing.assert_array_equal(_progress_pe(speed_run)[1], ori + 3000.0)
+    (run.path / "run.json").write_text(json.dumps({k: v for k, v in meta.items() if k != "target_speed"}))
+    older = groups_from([str(root)])
+    assert _progress_pe(older[0].runs[0]) is None
+    fig = draw("energy", older)
+    assert any("older version" in note for note in figure_notes(fig))
+
+
 def test_r2_curves_one_line_per_checkpoint_with_a_colour_bar(groups):
     run = groups[0].runs[0]
     fig = draw("r2-curves", run)
@@ -357,4 +388,6 @@ def test_a_missing_evaluation_is_explained_from_run_json_not_guessed():
     assert "--eval-episodes 0?" not in _no_eval_reason(chose)  # the demo chose it: no hint to the user
     mixed = [*chose[:1], SimpleNamespace(meta={"config": {"eval_episodes": 3}})]
     assert _no_eval_reason(mixed).startswith("1 of 2 runs")
-    assert _no_eval_reason([SimpleNamespace(meta={})]) == "progress.csv has no evaluation values for every run."
+    assert _no_eval_reason([SimpleNamespace(meta={"target_speed": None})]) == ("progress.csv has no evaluation "
+                                                                           "values for every run.")
+    assert "older version" in _no_eval_reason([SimpleNamespace(meta={})])

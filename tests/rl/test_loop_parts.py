@@ -120,3 +120,13 @@ def test_evaluation_resets_are_seeded_per_epoch(epoch) -> None:
     from motorsynergy.rl.common.envs import reset_seed
 
     assert seen == [reset_seed(7, 1, epoch * 2 + i) for i in range(2)]
+
+
+def test_run_json_records_the_target_speed_that_turns_the_evaluation_sum_into_p():
+    """The evaluation sums ori_reward; the papers' P adds L v* (docs/synergy.md), so v* goes into run.json."""
+    import motorsynergy.tasks as tasks
+    from motorsynergy.rl.common.envs import env_metadata
+
+    assert env_metadata(tasks.make("FullCheetahHeavy-SymlossG-v4")) == {"analysis_agent": "FCheavy",
+                                                                         "target_speed": 3.0}
+    assert env_metadata(tasks.make("HalfCheetah-Energy0-v0"))["target_speed"] is None

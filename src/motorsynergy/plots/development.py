@@ -236,14 +236,25 @@ def stopping_curves(groups: Sequence[Group]) -> Figure:
 
 
 def _progress_pe(run: Run) -> tuple[np.ndarray, np.ndarray, np.ndarray] | None:
-    """(steps, P, E) per epoch from progress.csv's evaluation columns, or None if it has none."""
+    """(steps, P, E) per epoch from progress.csv's evaluation columns, or None if it has none.
+
+    P is the papers' (docs/synergy.md, 'Performance and energy'): the summed ``ori_reward`` plus
+    ``L * v*`` for a speed task, with v* from run.json's ``target_speed``; a run whose run.json does not
+    record it (trained by an older version) cannot give P from progress.csv, so None.
+    """
     path = run.path / "progress.csv"
-    if not path.is_file():
+    if not path.is_file() or "target_speed" not in run.meta:
         return None
     table = read_table(path, ("epoch", "env_steps"))
     p, e = table.get("eval/ori_return_mean"), table.get("eval/energy_mean")
     if p is None or e is None or p.dtype == object or not (np.isfinite(p) & np.isfinite(e)).sum() >= 2:
         return None
+    speed = float(run.meta.get("target_speed") or 0.0)
+    if speed:
+        length = table.get("eval/length_mean")
+        if length is None or length.dtype == object:
+            return None
+        p = p + length * speed
     return table["env_steps"], p, e
 
 
@@ -304,6 +315,10 @@ def _no_eval_reason(runs: Sequence[Run]) -> str:
         return "the runs were trained without evaluation episodes (eval_episodes = 0 in their run.json)."
     if without:
         return f"{len(without)} of {len(runs)} runs were trained without evaluation episodes (eval_episodes = 0)."
+    older = [r for r in runs if "target_speed" not in r.meta]
+    if older:
+        return (f"{len(older)} of {len(runs)} runs were trained by an older version whose run.json does not "
+                "record the target speed, so progress.csv cannot give the papers' P (sum + L v*) for them.")
     return "progress.csv has no evaluation values for every run."
 
 

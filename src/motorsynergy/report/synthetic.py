@@ -103,6 +103,7 @@ def make_synthetic_run(
             "algo": algo,
             "seed": seed,
             "analysis_agent": agent,
+            "target_speed": None,
             "status": "complete",
             "name": "",
             "config": {"epoch_length": epoch_length, "epochs": last, "seed": seed},

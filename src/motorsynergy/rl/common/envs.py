@@ -63,8 +63,9 @@ class EnvShape:
 
 
 #: Fields of an env's ``unwrapped.task_info`` (motorsynergy tasks) that training records in run.json; the
-#: learner itself uses none of them. ``analysis_agent`` names the synergy settings the analysis will use.
-RECORDED_TASK_INFO = ("analysis_agent",)
+#: learner itself uses none of them. ``analysis_agent`` names the synergy settings the analysis will use;
+#: ``target_speed`` (v*, or None) turns the evaluation's summed ``ori_reward`` into the papers' P = sum + L v*.
+RECORDED_TASK_INFO = ("analysis_agent", "target_speed")
 
 
 def describe_env(env: gymnasium.Env) -> EnvShape:
