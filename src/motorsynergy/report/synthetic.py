@@ -81,6 +81,14 @@ def make_synthetic_run(
                 stats=episode_stats(info, lengths, pure_key="reward_dist"),
             ),
         )
+    _write_progress_and_record(run, rng, env_id=env_id, algo=algo, seed=seed, agent=agent, last=last,
+                               epoch_length=epoch_length, skill=skill)
+    return run
+
+
+def _write_progress_and_record(run: Path, rng: np.random.Generator, *, env_id: str, algo: str, seed: int,
+                               agent: str, last: int, epoch_length: int, skill: float) -> None:
+    """``progress.csv`` (one row per epoch) and ``run.json`` of a synthetic run."""
     rows = []
     for epoch in range(1, last + 1):
         progress = min(1.0, skill * epoch / last)
@@ -116,7 +124,6 @@ def make_synthetic_run(
             "synthetic": True,
         },
     )
-    return run
 
 
 def make_synthetic_experiment(

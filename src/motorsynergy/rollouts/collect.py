@@ -123,19 +123,8 @@ def rollout(
     Per-step statistics follow docs/reference.md, 'Performance terms': for episode :math:`e` of length :math:`L_e`,
     :math:`P_e = \sum_{t<L_e} r^{ori}_t + L_e v^*` and :math:`E_e = \sum_{t<L_e} \text{energy}_t`.
     """
-    env_list = list(getattr(envs, "envs", envs))
-    seeds = np.asarray(reset_seeds, dtype=np.int64)
+    env_list, seeds = _checked_inputs(envs, reset_seeds, n_steps)
     n = len(env_list)
-    if seeds.shape != (n,):
-        raise MotorsynergyError(
-            f"reset_seeds must have one seed per env, shape ({n},); got shape {seeds.shape}",
-            where="rollout(reset_seeds=...)",
-            fix="pass as many seeds as envs",
-        )
-    if n == 0 or int(n_steps) < 1:
-        raise MotorsynergyError(
-            f"need at least one env and one step, got {n} envs and n_steps={n_steps}", where="rollout"
-        )
     act_fn = _as_act_fn(policy)
     to_env = _env_action_fn(policy)
     space = env_list[0].action_space
@@ -160,6 +149,24 @@ def rollout(
     record.lengths[running] = int(n_steps)
     meta = metadata if metadata is not None else task_metadata(env_list[0])
     return record.rollouts(int(epoch), seeds, meta)
+
+
+def _checked_inputs(envs: Any, reset_seeds: Any, n_steps: int) -> tuple[list[gymnasium.Env], np.ndarray]:
+    """The envs as a list (a ``SyncVectorEnv``'s own envs) and one int64 reset seed per env."""
+    env_list = list(getattr(envs, "envs", envs))
+    seeds = np.asarray(reset_seeds, dtype=np.int64)
+    n = len(env_list)
+    if seeds.shape != (n,):
+        raise MotorsynergyError(
+            f"reset_seeds must have one seed per env, shape ({n},); got shape {seeds.shape}",
+            where="rollout(reset_seeds=...)",
+            fix="pass as many seeds as envs",
+        )
+    if n == 0 or int(n_steps) < 1:
+        raise MotorsynergyError(
+            f"need at least one env and one step, got {n} envs and n_steps={n_steps}", where="rollout"
+        )
+    return env_list, seeds
 
 
 class _Recorder:

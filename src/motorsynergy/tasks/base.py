@@ -100,6 +100,24 @@ REQUIREMENTS: dict[str, tuple[Callable[[mujoco.MjModel], bool], str, str]] = {
 }  # fmt: skip
 
 
+def _actuated_joints(m: mujoco.MjModel, where: str) -> np.ndarray:
+    """The joint of each actuator, in actuator order; every actuator must drive one hinge or slide."""
+    joint_ids = m.actuator_trnid[:, 0]
+    if m.nu == 0 or np.any(m.actuator_trntype != int(mujoco.mjtTrn.mjTRN_JOINT)):
+        raise MotorsynergyError(
+            "every actuator must drive a joint (motor on a hinge or slide), and there must be at least one",
+            where=where,
+            fix="use <motor joint=...> actuators",
+        )
+    scalar = (int(mujoco.mjtJoint.mjJNT_HINGE), int(mujoco.mjtJoint.mjJNT_SLIDE))
+    bad = [i for i in joint_ids if int(m.jnt_type[i]) not in scalar]
+    if bad:
+        raise MotorsynergyError(
+            f"actuated joints must be hinges or slides; {[m.joint(i).name for i in bad]} are not", where=where
+        )
+    return joint_ids
+
+
 # ------------------------------------------------------------------------------------------- the base
 class BodyEnv(gym.Env):
     """Base class: a body, a frame-skipped step, seeding, rendering. Families subclass it (module docstring)."""
@@ -168,19 +186,7 @@ class BodyEnv(gym.Env):
         m = self.model
         self._check_requirements(where)
         self._has_root = _root_x(self.model)  # a root x: record root_x_velocity each step
-        joint_ids = m.actuator_trnid[:, 0]
-        if m.nu == 0 or np.any(m.actuator_trntype != int(mujoco.mjtTrn.mjTRN_JOINT)):
-            raise MotorsynergyError(
-                "every actuator must drive a joint (motor on a hinge or slide), and there must be at least one",
-                where=where,
-                fix="use <motor joint=...> actuators",
-            )
-        scalar = (int(mujoco.mjtJoint.mjJNT_HINGE), int(mujoco.mjtJoint.mjJNT_SLIDE))
-        bad = [i for i in joint_ids if int(m.jnt_type[i]) not in scalar]
-        if bad:
-            raise MotorsynergyError(
-                f"actuated joints must be hinges or slides; {[m.joint(i).name for i in bad]} are not", where=where
-            )
+        joint_ids = _actuated_joints(m, where)
         self.joint_names = tuple(m.joint(i).name for i in joint_ids)
         self._qadr = m.jnt_qposadr[joint_ids].astype(np.intp)  # qpos address of each actuated joint
         self._gear = m.actuator_gear[:, 0].copy()
