@@ -188,8 +188,27 @@ def full_cheetah(*, heavy: bool = False, damping_preset: str = "heavyv3", real: 
             fix="use heavy=True and damping_preset='heavyv3' with real=True",
         )
     stock = _stock_cheetah()
+    legs = _stock_legs(stock)
+    gears = {a.target: float(a.gear[0]) for a in stock.actuators}
+    spec = stock
+    torso = _box_torso(spec)
+    damp = FULL_CHEETAH_DAMPING[damping_preset] if heavy else tuple(leg[8] for leg in legs)
+    _add_legs(torso, legs, damp, heavy=heavy, real=real)
+    for side in ("L", "R"):
+        for k, name in enumerate(HALF_CHEETAH_JOINTS):
+            add_motor(spec, name + side, _HEAVY_GEARS[k] if heavy else gears[name])
+    if heavy:
+        _heavy_masses_and_friction(spec, real=real)
+    else:
+        set_total_mass(spec, _CHEETAH_TOTAL_MASS)
+    return spec
+
+
+def _stock_legs(stock: mujoco.MjSpec) -> list[tuple]:
+    """The HalfCheetah's leg links: (name, parent, body pos, geom pos, geom quat, geom size, rgba, joint range,
+    damping, stiffness), in joint order."""
     stock_model = compile_spec(stock, where="half_cheetah.xml")
-    legs = []  # (name, parent, body pos, geom pos, geom quat, geom size, rgba, joint range, damping, stiffness)
+    legs = []
     for name in HALF_CHEETAH_JOINTS:
         body_id = stock_model.body(name).id
         geom = stock_model.geom(name)
@@ -208,15 +227,16 @@ def full_cheetah(*, heavy: bool = False, damping_preset: str = "heavyv3", real: 
                 float(joint.stiffness[0]),
             )
         )
-    gears = {a.target: float(a.gear[0]) for a in stock.actuators}
+    return legs
 
-    spec = stock
+
+def _box_torso(spec: mujoco.MjSpec) -> mujoco.MjsBody:
+    """The stock legs and torso geoms removed, a box torso with head, tail and ears added; the torso body."""
     spec.delete(spec.body("bthigh"))
     spec.delete(spec.body("fthigh"))
     spec.delete(spec.geom("torso"))
     spec.delete(spec.geom("head"))
-    floor = spec.geom("floor")
-    floor.size = [400.0, 400.0, 40.0]
+    spec.geom("floor").size = [400.0, 400.0, 40.0]
     torso = spec.body("torso")
     box = mujoco.mjtGeom.mjGEOM_BOX
     torso.add_geom(name="torso", type=box, size=[0.6, 0.2, 0.05])
@@ -228,8 +248,13 @@ def full_cheetah(*, heavy: bool = False, damping_preset: str = "heavyv3", real: 
     tail.alt.type = mujoco.mjtOrientation.mjORIENTATION_AXISANGLE
     torso.add_geom(name="ear_l", type=box, size=[0.025, 0.025, 0.03], pos=[0.55, 0.07, 0.29])
     torso.add_geom(name="ear_r", type=box, size=[0.025, 0.025, 0.03], pos=[0.55, -0.07, 0.29])
+    return torso
 
-    damp = FULL_CHEETAH_DAMPING[damping_preset] if heavy else tuple(leg[8] for leg in legs)
+
+def _add_legs(torso: mujoco.MjsBody, legs: list[tuple], damp: tuple[float, ...], *, heavy: bool,
+              real: bool) -> None:
+    """Four copies of the HalfCheetah leg: left (``L``, y = +0.1) and right (``R``, y = -0.1) pairs of a back
+    leg at x = -0.5 and a front leg at x = +0.45."""
     for side in ("L", "R"):
         bodies = {"torso": torso}
         for k, (name, parent, bpos, gpos, gquat, gsize, rgba, jrange, _, stiff) in enumerate(legs):
@@ -255,18 +280,16 @@ def full_cheetah(*, heavy: bool = False, damping_preset: str = "heavyv3", real: 
             if heavy:
                 geom.mass = _HEAVY_LEG_MASSES[k]
             bodies[name + side] = body
-    for side in ("L", "R"):
-        for k, name in enumerate(HALF_CHEETAH_JOINTS):
-            add_motor(spec, name + side, _HEAVY_GEARS[k] if heavy else gears[name])
-    if heavy:
-        for gname, mass in _HEAVY_TORSO_MASSES.items():
-            spec.geom(gname).mass = mass
-        floor.friction = [_HEAVY_FLOOR_FRICTION, floor.friction[1], floor.friction[2]]
-        spec.geom("torso").rgba = [0.8, 0.3, 0.3, 1.0]
-        if real:
-            spec.geom("head").mass = _REAL_HEAD_MASS
-            for geom in spec.geoms:
-                geom.friction = list(_REAL_FLOOR_FRICTION if geom.name == "floor" else _REAL_GEOM_FRICTION)
-    else:
-        set_total_mass(spec, _CHEETAH_TOTAL_MASS)
-    return spec
+
+
+def _heavy_masses_and_friction(spec: mujoco.MjSpec, *, real: bool) -> None:
+    """FullCheetahHeavy's explicit masses and floor friction (and the RealFC head mass and frictions)."""
+    for gname, mass in _HEAVY_TORSO_MASSES.items():
+        spec.geom(gname).mass = mass
+    floor = spec.geom("floor")
+    floor.friction = [_HEAVY_FLOOR_FRICTION, floor.friction[1], floor.friction[2]]
+    spec.geom("torso").rgba = [0.8, 0.3, 0.3, 1.0]
+    if real:
+        spec.geom("head").mass = _REAL_HEAD_MASS
+        for geom in spec.geoms:
+            geom.friction = list(_REAL_FLOOR_FRICTION if geom.name == "floor" else _REAL_GEOM_FRICTION)
