@@ -59,6 +59,44 @@ def _add_light_and_target(spec: mujoco.MjSpec, target_pos: Sequence[float], came
     body.add_site(name="target", size=[0.015, 0, 0], rgba=[0.9, 0.2, 0.2, 1])
 
 
+def _arm_spec(modelname: str, *, integrator: mujoco.mjtIntegrator, gravity: Sequence[float], armature: float,
+              iterations: int | None = None) -> mujoco.MjSpec:
+    """An empty arm model: radians, inertia from the geoms, timestep 0.01, no contacts, this joint armature."""
+    spec = mujoco.MjSpec()
+    spec.modelname = modelname
+    spec.compiler.degree = False  # every angle here is in radians
+    spec.compiler.inertiafromgeom = mujoco.mjtInertiaFromGeom.mjINERTIAFROMGEOM_AUTO
+    spec.option.timestep = 0.01
+    spec.option.integrator = integrator
+    if iterations is not None:
+        spec.option.iterations = iterations
+    spec.option.gravity = list(gravity)
+    spec.default.joint.armature = armature
+    spec.default.geom.contype = 0
+    spec.default.geom.conaffinity = 0
+    return spec
+
+
+def _va_ranges(n_joints: int, ranges: str | Mapping[str, Sequence[float]]) -> dict[str, Sequence[float]]:
+    """Joint -> (low, high) of the vertical arm: a preset ("default", "small", "big") or the defaults updated by
+    a mapping."""
+    layout = VERTICAL_ARM_LAYOUTS[n_joints]
+    default = {name: _VA_JOINT[_kind(name)]["range"] for name, *_ in layout}
+    if not isinstance(ranges, str):
+        return default | dict(ranges)
+    if ranges == "default":
+        return default
+    if ranges == "small":
+        return _SMALL[n_joints]
+    if ranges == "big":
+        return {name: _BIG[_kind(name)] for name, *_ in layout}
+    raise MotorsynergyError(
+        f"unknown ranges preset {ranges!r}",
+        where="ranges",
+        fix="use 'default', 'small', 'big' or a mapping",
+    )
+
+
 def vertical_arm(*, n_joints: int = 2, ranges: str | Mapping[str, Sequence[float]] = "default") -> mujoco.MjSpec:
     """The 2-D vertical arm of Paper 2 (reference ``vertical_arm*.xml``, docs/reference.md, 'Vertical arm').
 
@@ -85,32 +123,9 @@ def vertical_arm(*, n_joints: int = 2, ranges: str | Mapping[str, Sequence[float
             f"the vertical arm has 2, 4, 6 or 8 joints, got n_joints={n_joints}", where="n_joints"
         )
     layout = VERTICAL_ARM_LAYOUTS[n_joints]
-    if isinstance(ranges, str):
-        if ranges == "default":
-            table = {name: _VA_JOINT[_kind(name)]["range"] for name, *_ in layout}
-        elif ranges == "small":
-            table = _SMALL[n_joints]
-        elif ranges == "big":
-            table = {name: _BIG[_kind(name)] for name, *_ in layout}
-        else:
-            raise MotorsynergyError(
-                f"unknown ranges preset {ranges!r}",
-                where="ranges",
-                fix="use 'default', 'small', 'big' or a mapping",
-            )
-    else:
-        table = {name: _VA_JOINT[_kind(name)]["range"] for name, *_ in layout} | dict(ranges)
-
-    spec = mujoco.MjSpec()
-    spec.modelname = f"vertical_arm_{n_joints}dof"
-    spec.compiler.degree = False  # every angle here is in radians
-    spec.compiler.inertiafromgeom = mujoco.mjtInertiaFromGeom.mjINERTIAFROMGEOM_AUTO
-    spec.option.timestep = 0.01
-    spec.option.integrator = mujoco.mjtIntegrator.mjINT_RK4
-    spec.option.gravity = [0, 0, -9.81]
-    spec.default.joint.armature = _VA_ARMATURE
-    spec.default.geom.contype = 0
-    spec.default.geom.conaffinity = 0
+    table = _va_ranges(n_joints, ranges)
+    spec = _arm_spec(f"vertical_arm_{n_joints}dof", integrator=mujoco.mjtIntegrator.mjINT_RK4,
+                     gravity=(0, 0, -9.81), armature=_VA_ARMATURE)
     parent, pos = spec.worldbody, list(_VA_SHOULDER_POS)
     for name, length, mass, capsule in layout:
         body = parent.add_body(name=name, pos=pos)
@@ -170,6 +185,21 @@ _REAL_ARM_SEGMENTS = {"upperarm": 1.978, "forearm": 1.183, "palm": 0.445}  # kg 
 _REAL_ARM_FINGER_MASS = 0.0783  # the 12 finger capsules of the reference, lumped into four
 
 
+def _add_kept_joints(body: mujoco.MjsBody, names: Sequence[str]) -> None:
+    """The hinges ``names`` of :data:`REAL_ARM_JOINTS` on ``body``, with their axes, ranges and damping."""
+    joints = {j[0]: j for j in REAL_ARM_JOINTS}
+    for name in names:
+        _, axis, rng, damping = joints[name]
+        body.add_joint(
+            name=name,
+            type=mujoco.mjtJoint.mjJNT_HINGE,
+            axis=list(axis),
+            range=list(rng),
+            damping=[damping, 0, 0],
+            limited=mujoco.mjtLimited.mjLIMITED_TRUE,
+        )
+
+
 def real_arm(*, n_joints: int = 7, gear: float = 100.0, limb_mass_scale: float = 1.0) -> mujoco.MjSpec:
     """The 3-D human-like arm of Paper 2 (reference ``real_arm{3..7}dof.xml``, docs/reference.md, '3-D arm').
 
@@ -201,32 +231,11 @@ def real_arm(*, n_joints: int = 7, gear: float = 100.0, limb_mass_scale: float =
             f"limb_mass_scale must be positive, got {limb_mass_scale}", where="limb_mass_scale"
         )
     kept = _REAL_ARM_KEPT[n_joints]
-    spec = mujoco.MjSpec()
-    spec.modelname = f"real_arm_{n_joints}dof"
-    spec.compiler.degree = False  # every angle here is in radians
-    spec.compiler.inertiafromgeom = mujoco.mjtInertiaFromGeom.mjINERTIAFROMGEOM_AUTO
-    spec.option.timestep = 0.01
-    spec.option.integrator = mujoco.mjtIntegrator.mjINT_EULER
-    spec.option.iterations = 20
-    spec.option.gravity = [0, 0, -9.8]
-    spec.default.joint.armature = _REAL_ARM_ARMATURE
-    spec.default.geom.contype = 0
-    spec.default.geom.conaffinity = 0
-    joints = {j[0]: j for j in REAL_ARM_JOINTS}
+    spec = _arm_spec(f"real_arm_{n_joints}dof", integrator=mujoco.mjtIntegrator.mjINT_EULER, gravity=(0, 0, -9.8),
+                     armature=_REAL_ARM_ARMATURE, iterations=20)
 
     def add_joints(body: mujoco.MjsBody, names: Sequence[str]) -> None:
-        for name in names:
-            if name not in kept:
-                continue
-            _, axis, rng, damping = joints[name]
-            body.add_joint(
-                name=name,
-                type=mujoco.mjtJoint.mjJNT_HINGE,
-                axis=list(axis),
-                range=list(rng),
-                damping=[damping, 0, 0],
-                limited=mujoco.mjtLimited.mjLIMITED_TRUE,
-            )
+        _add_kept_joints(body, [name for name in names if name in kept])
 
     capsule, skin = mujoco.mjtGeom.mjGEOM_CAPSULE, [0.85, 0.7, 0.6, 1]
     upper = spec.worldbody.add_body(name="upperarm", pos=[-0.15, 0, 0.6])
