@@ -146,6 +146,17 @@ def _hals(x: np.ndarray, ct: np.ndarray, w: np.ndarray, tol: float, max_iter: in
     return ct, w, np.maximum(f, 0.0), n_iter, converged
 
 
+def _unit_synergies(c: np.ndarray, w: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """``(W with unit rows, C scaled so that CW is unchanged, the order of decreasing activation norm)``."""
+    norms = np.sqrt(np.einsum("kd,kd->k", w, w))
+    live = norms > 0
+    w_unit = np.zeros_like(w)
+    w_unit[live] = w[live] / norms[live, None]
+    c_scaled = c * norms[None, :]
+    order = np.argsort(-np.sqrt(np.einsum("nk,nk->k", c_scaled, c_scaled)), kind="stable")
+    return w_unit, c_scaled, order
+
+
 def nmf(
     x: np.ndarray,
     k: int,
@@ -211,13 +222,7 @@ def nmf(
         max_iter,
     )
     best = int(np.argmin(objective))
-    c_best, w_best = ct[best].T.astype(np.float64), w[best].astype(np.float64)
-    norms = np.sqrt(np.einsum("kd,kd->k", w_best, w_best))
-    live = norms > 0
-    w_unit = np.zeros_like(w_best)
-    w_unit[live] = w_best[live] / norms[live, None]
-    c_scaled = c_best * norms[None, :]
-    order = np.argsort(-np.sqrt(np.einsum("nk,nk->k", c_scaled, c_scaled)), kind="stable")
+    w_unit, c_scaled, order = _unit_synergies(ct[best].T.astype(np.float64), w[best].astype(np.float64))
     residual = arr - c_scaled @ w_unit
     return NMFFit(
         synergies=w_unit[order],
