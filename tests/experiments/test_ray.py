@@ -26,7 +26,7 @@ import pytest
 pytest.importorskip("motorsynergy.rl", reason="the rl layer is not installed")
 
 from motorsynergy import MotorsynergyError
-from motorsynergy.experiments import ray_executor
+from motorsynergy.experiments.executors import ray as ray_executor
 from motorsynergy.experiments.plan_file import load_plan
 from motorsynergy.experiments.reproduce import Overview, job_files, read_status, run_local
 
@@ -79,7 +79,7 @@ def _alive(pid: int) -> bool:
 #: Ctrl-C raises KeyboardInterrupt even where the parent ignores SIGINT (an ignored signal is inherited:
 #: pytest-xdist workers and shell background jobs ignore it, and Python then installs no handler of its own).
 RAY_WORKER = ("import json, signal, sys; signal.signal(signal.SIGINT, signal.default_int_handler); "
-              "from motorsynergy.experiments.ray_executor import run_task; "
+              "from motorsynergy.experiments.executors.ray import run_task; "
               "print(json.dumps(run_task(json.loads(sys.argv[1]))))")
 #: Stands in for the training worker: keeps its status file current like the real one, then ends.
 FAKE_WORKER = """

@@ -353,8 +353,8 @@ def test_every_paper_agent_has_settings():
     for agent, index in speed.items():
         assert AGENTS[agent].x_speed_index == index and AGENTS[agent].window == "distance"
     assert AGENTS["AntRun"].start == 300 and AGENTS["AntRun"].desired_dist == 1000
-    assert AGENTS["FCheavy"].checkpoint_grid == tuple(range(20, 401, 20))
-    assert AGENTS["VA6dof"].checkpoint_grid == tuple(range(30, 391, 30))
+    assert AGENTS["FCheavy"].checkpoints == (20, 20, 400)
+    assert AGENTS["VA6dof"].checkpoints == (30, 30, 390)
     assert (AGENTS["Walker2d"].start, AGENTS["Walker2d"].length) == (200, 240)
     assert analysis_settings("FCheavy_sLGv4").x_speed_index == 14
     assert analysis_settings("HC5dofv3").n_joints == 5 and analysis_settings("VA4dof_bR").length == 400

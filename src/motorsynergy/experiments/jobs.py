@@ -1,7 +1,7 @@
 """The jobs of a plan: one (run, seed) each, its process, its files, its identity, and how it ended.
 
 Shared by every executor (:mod:`motorsynergy.experiments.executors.local`,
-:mod:`motorsynergy.experiments.ray_executor`) and by :mod:`motorsynergy.experiments.reproduce`, which
+:mod:`motorsynergy.experiments.executors.ray`) and by :mod:`motorsynergy.experiments.reproduce`, which
 imports them, never the other way round. A job is run by ``python -m motorsynergy.experiments.worker``
 (:func:`worker_argv`, :func:`worker_env`), writes its log and status file (:func:`job_files`), and a job
 that ended well with the same config is not started again (:func:`finished_earlier`).

@@ -12,7 +12,7 @@ what is done and current (the pipeline's rules, docs/pipeline.md), so a killed `
 nothing that was finished, and a job that crashed does not stop the others. At the end every
 failure is listed with the command that retries it.
 
-Executors: ``local`` (subprocesses on this machine) and ``ray`` (:mod:`motorsynergy.experiments.ray_executor`,
+Executors: ``local`` (subprocesses on this machine) and ``ray`` (:mod:`motorsynergy.experiments.executors.ray`,
 an existing Ray cluster; a lost worker's job is retried elsewhere and resumes from its checkpoint).
 """
 
@@ -200,7 +200,7 @@ def reproduce(
             if executor == "local":
                 runner = run_local
             elif executor == "ray":
-                from motorsynergy.experiments.ray_executor import run_ray
+                from motorsynergy.experiments.executors.ray import run_ray
 
                 def runner(*args: Any, **kwargs: Any) -> list[JobResult]:
                     return run_ray(*args, address=address, **kwargs)

@@ -105,12 +105,6 @@ class AnalysisSettings:
         if step < 1 or begin > final:
             raise MotorsynergyError(f"bad checkpoint grid {self.checkpoints}", where=where)
 
-    @property
-    def checkpoint_grid(self) -> tuple[int, ...]:
-        """The checkpoints ``begin, begin+step, ..., final`` in training order."""
-        begin, step, final = self.checkpoints
-        return tuple(range(begin, final + 1, step))
-
     def replace(self, **changes: Any) -> AnalysisSettings:
         """A copy with some fields changed (validated again)."""
         unknown = sorted(set(changes) - {f.name for f in dataclasses.fields(self)})

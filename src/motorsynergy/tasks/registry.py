@@ -34,7 +34,7 @@ __all__ = [
     "ENV_SPECS",
     "EPISODE_STEPS",
     "FAMILIES",
-    "EnvSpec",
+    "IdSpec",
     "abbreviate",
     "create_env",
     "env_ids",
@@ -63,8 +63,9 @@ ENTRY_POINTS = {
 
 
 @dataclass(frozen=True)
-class EnvSpec:
-    """One registered environment."""
+class IdSpec:
+    """One registered id: its reward family, keyword arguments and analysis agent (named so as not to shadow
+    Gymnasium's own ``EnvSpec``)."""
 
     env_id: str
     """Registered id, ``Domain-Task-vN`` as in the papers."""
@@ -89,8 +90,8 @@ class EnvSpec:
 
 
 #: Every registered id -> its spec, in registration order (the rows of :data:`motorsynergy.tasks.ids.ID_TABLE`).
-ENV_SPECS: dict[str, EnvSpec] = {
-    row.env_id: EnvSpec(row.env_id, row.family, row.kwargs, row.analysis_agent, row.paper, row.reduced_agent)
+ENV_SPECS: dict[str, IdSpec] = {
+    row.env_id: IdSpec(row.env_id, row.family, row.kwargs, row.analysis_agent, row.paper, row.reduced_agent)
     for row in ID_TABLE
 }
 _SHIPPED = frozenset(ENV_SPECS)
@@ -161,7 +162,7 @@ def create_env(family: str, **params: Any) -> gym.Env:
     return family_class(family)(body, body_params=body_params, **task_params)
 
 
-def _gym_register(spec: EnvSpec) -> None:
+def _gym_register(spec: IdSpec) -> None:
     gym.register(  # through synergy_space.build: `synergies=W` gives the env in synergy space
         id=gym_id(spec.env_id),
         entry_point="motorsynergy.tasks.synergy_space:build",
@@ -194,13 +195,13 @@ def _suggestions(env_id: str) -> list[str]:
     return difflib.get_close_matches(env_id, known, n=5, cutoff=0.5)
 
 
-def resolve(env_id: str) -> EnvSpec:
+def resolve(env_id: str) -> IdSpec:
     """The spec of a registered id or family name; an unknown name lists the closest ones that can run."""
     if env_id in ENV_SPECS:
         return ENV_SPECS[env_id]
     if env_id in FAMILIES:
         base = ENV_SPECS[FAMILIES[env_id]]
-        return EnvSpec(env_id, base.family, base.kwargs, base.analysis_agent, base.paper, base.reduced_agent)
+        return IdSpec(env_id, base.family, base.kwargs, base.analysis_agent, base.paper, base.reduced_agent)
     close = _suggestions(env_id.removeprefix(f"{NAMESPACE}/"))
     raise MotorsynergyError(
         f"unknown environment id {env_id!r}" + (f"; closest: {', '.join(close)}" if close else ""),
@@ -279,7 +280,7 @@ def register_agent(
     reduced_agent: str | None = None,
     overwrite: bool = False,
     **kwargs: Any,
-) -> EnvSpec:
+) -> IdSpec:
     """Register a new agent: a body (e.g. ``body="xml", path="my_robot.xml"``) plus a task and its weights.
 
     The id must look like ``Name-Task-vN``. ``family`` picks the reward family of
@@ -303,7 +304,7 @@ def register_agent(
         kwargs["path"] = str(Path(kwargs["path"]).expanduser().resolve())
     if reduced_agent is None and kwargs.get("body") == "half_cheetah":
         reduced_agent = "HCsquat{n}dof" if family == "squat" else "HC{n}dof"
-    spec = EnvSpec(env_id, family, dict(kwargs), analysis_agent or abbreviate(parts[0]), "", reduced_agent)
+    spec = IdSpec(env_id, family, dict(kwargs), analysis_agent or abbreviate(parts[0]), "", reduced_agent)
     create_env(family, **spec.kwargs, env_id=env_id).close()  # build it once: errors surface now, not in training
     ENV_SPECS[env_id] = spec
     FAMILIES.setdefault(parts[0], env_id)
@@ -313,7 +314,7 @@ def register_agent(
     return spec
 
 
-def load_agents(path: str | os.PathLike[str]) -> list[EnvSpec]:
+def load_agents(path: str | os.PathLike[str]) -> list[IdSpec]:
     """Register the agents of a JSON file: a list of objects ``{"env_id": ..., "family": ..., <kwargs>}``.
 
     Relative ``path`` entries inside the file are taken relative to the file.
@@ -358,7 +359,7 @@ def parse_overrides(items: Iterable[str] | None) -> dict[str, Any]:
     return out
 
 
-def _register_all(specs: Sequence[EnvSpec]) -> None:
+def _register_all(specs: Sequence[IdSpec]) -> None:
     for spec in specs:
         if gym_id(spec.env_id) not in gym.registry:
             _gym_register(spec)

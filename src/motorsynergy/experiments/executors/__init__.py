@@ -1,1 +1,1 @@
-"""Executors: the same jobs run by local processes (:mod:`.local`) or Ray tasks (``ray_executor``)."""
+"""Executors: the same jobs run by local processes (:mod:`.local`) or Ray tasks (:mod:`.ray`)."""

@@ -46,7 +46,7 @@ from motorsynergy.rl.common.evaluate import EVAL_INFO_TERMS
 from motorsynergy.rl.common.evaluate import evaluate as evaluate_seeds
 from motorsynergy.rl.common.hoststate import HostState
 from motorsynergy.rl.common.interrupt import Interruptible
-from motorsynergy.rl.common.progress import ProgressLog
+from motorsynergy.rl.common.progress_csv import ProgressLog
 from motorsynergy.rl.common.provenance import code_provenance, command_line
 from motorsynergy.rl.common.rundef import check_env_kwargs, check_resume
 from motorsynergy.rl.common.runrecord import RunRecord
