@@ -426,3 +426,15 @@ def test_jobs_auto_measures_real_processes_side_by_side(tmp_path):
     entry = measure_concurrency(plan, job, cores=2, steps=100)
     assert set(entry["rates"]) == {"1", "2"} and all(r > 0 for r in entry["rates"].values())
     assert entry["best"] in (1, 2)
+
+
+def test_a_plan_at_a_scale_is_one_object_with_its_jobs_folder_groups_and_claims(tmp_path):
+    plan = load_plan("paper1")
+    at = plan.at("decisive", tmp_path)
+    assert at.experiment == tmp_path / "paper1-decisive"
+    assert [r.name for r in at.runs] == [r.name for r in plan.runs_at("decisive")]
+    assert at.claims == plan.claims_at("decisive") and at.groups == plan.groups_at("decisive")
+    assert at.run_dirs == [j.run_dir for j in plan.jobs("decisive", tmp_path)]
+    assert all(d.is_relative_to(at.experiment) for d in at.run_dirs)
+    with pytest.raises(MotorsynergyError, match="no scale"):
+        plan.at("huge")

@@ -37,7 +37,7 @@ from motorsynergy.errors import MotorsynergyError
 from motorsynergy.experiments.config import PipelineConfig
 
 __all__ = ["CLAIM_CHOICES", "CLAIM_TESTS", "PIPELINE_KEYS", "SHIPPED_PLANS", "Claim", "Group", "Job", "Plan",
-           "PlanRun", "did_you_mean", "run_slug"]
+           "PlanAtScale", "PlanRun", "did_you_mean", "run_slug"]
 
 #: The plans shipped with the package (``motorsynergy/plans/<name>.toml``).
 SHIPPED_PLANS = ("paper1", "paper2", "paper3")
@@ -166,6 +166,10 @@ class Plan:
     """Scale -> the run names it keeps (``runs = [...]`` under ``[scales.S]``); a scale not listed keeps all."""
     scale_vmap: Mapping[str, bool] = dataclasses.field(default_factory=dict)
     """Scale -> whether it asks for the seeds of each run in one vmapped process (``vmap_seeds = true``)."""
+
+    def at(self, scale: str, results: str | Path = "results") -> PlanAtScale:
+        """This plan at ``scale`` with its results root: one object with its jobs, folder, groups and claims."""
+        return PlanAtScale(self, self.check_scale(scale), Path(results))
 
     def wants_vmapped_seeds(self, scale: str) -> bool:
         """Whether ``scale`` asks for one vmapped process per run (on a GPU; see ``reproduce``)."""
@@ -304,3 +308,42 @@ def did_you_mean(word: str, choices: Any) -> str:
     """`` (did you mean 'X'?)`` for the closest of ``choices``, or an empty string."""
     close = difflib.get_close_matches(str(word), [str(c) for c in choices], n=1)
     return f" (did you mean {close[0]!r}?)" if close else ""
+
+
+@dataclass(frozen=True)
+class PlanAtScale:
+    """A plan at one scale, with the results root it writes under: what ``reproduce`` runs and finishes."""
+
+    plan: Plan
+    scale: str
+    results: Path
+
+    @property
+    def experiment(self) -> Path:
+        """The experiment folder, ``<results>/<plan>-<scale>``."""
+        return self.results / self.plan.experiment(self.scale)
+
+    @property
+    def runs(self) -> tuple[PlanRun, ...]:
+        return self.plan.runs_at(self.scale)
+
+    @property
+    def groups(self) -> tuple[Group, ...]:
+        return self.plan.groups_at(self.scale)
+
+    @property
+    def claims(self) -> tuple[Claim, ...]:
+        return self.plan.claims_at(self.scale)
+
+    @property
+    def wants_vmapped_seeds(self) -> bool:
+        return self.plan.wants_vmapped_seeds(self.scale)
+
+    def jobs(self, *, vmap_seeds: bool = False) -> list[Job]:
+        """Every (run, seed) job, or one job per run with ``vmap_seeds`` (:meth:`Plan.jobs`)."""
+        return self.plan.jobs(self.scale, self.results, vmap_seeds=vmap_seeds)
+
+    @property
+    def run_dirs(self) -> list[Path]:
+        """The run folders of the plan's jobs: exactly what its summary, report and claims read."""
+        return [job.run_dir for job in self.jobs()]

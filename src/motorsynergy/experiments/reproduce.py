@@ -71,10 +71,10 @@ def finish_plan(plan: Plan, scale: str, results: str | Path, progress: Progress 
     from motorsynergy.experiments.report import report_stage
 
     progress = progress or Progress()
-    experiment = Path(results) / plan.experiment(scale)
-    runs = [job.run_dir for job in plan.jobs(scale, results)]  # the tables hold exactly the plan's runs
-    summary, _ = summarize_stage(experiment, progress=progress, runs=runs)
-    report, _ = report_stage(experiment, progress=progress, runs=runs)
+    at = plan.at(scale, results)
+    runs = at.run_dirs  # the tables hold exactly the plan's runs
+    summary, _ = summarize_stage(at.experiment, progress=progress, runs=runs)
+    report, _ = report_stage(at.experiment, progress=progress, runs=runs)
     figures = draw_group_figures(plan, scale, results)
     claims = write_claims(plan, scale, results)
     progress.emit_line("reproduce", plan.experiment(scale), f"report {report}; claims {claims}")
