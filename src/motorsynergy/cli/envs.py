@@ -4,6 +4,8 @@ from __future__ import annotations
 
 import argparse
 
+from motorsynergy.cli._agents import add_agent_flags, env_overrides
+
 __all__ = ["register"]
 
 
@@ -18,24 +20,21 @@ def register(subparsers: argparse._SubParsersAction) -> None:
                              "default: all")
     parser.add_argument("--paper", choices=["P1", "P2", "P3"], help="only the ids this paper used")
     parser.add_argument("--describe", metavar="ID", help="print the parameters and joint table of one id")
-    parser.add_argument("--set", action="append", metavar="KEY=VALUE", help="override a parameter (JSON value)")
-    parser.add_argument("--agents", metavar="FILE", help="JSON file of user agents to register first")
+    add_agent_flags(parser)
     parser.set_defaults(func=_run)
 
 
 def _run(args: argparse.Namespace) -> int:
     from motorsynergy.errors import MotorsynergyError
-    from motorsynergy.tasks import env_ids, load_agents, parse_overrides
+    from motorsynergy.tasks import env_ids
     from motorsynergy.tasks.catalog import describe, env_table, filter_ids
 
-    if args.agents:
-        load_agents(args.agents)
+    overrides = env_overrides(args)
     if args.set and not args.describe:
         raise MotorsynergyError("--set changes the parameters of the id that --describe prints; nothing to change "
                                 "in a list", where="--set", fix="add --describe ID, e.g. --describe HalfCheetah "
                                 "--set mass_scale=2")
     if args.describe:
-        overrides = parse_overrides(args.set)
         try:
             text = describe(args.describe, **overrides)
         except MotorsynergyError:

@@ -4,6 +4,8 @@ from __future__ import annotations
 
 import argparse
 
+from motorsynergy.cli._agents import add_agent_flags, env_overrides
+
 __all__ = ["register"]
 
 # = motorsynergy.tasks.camera.VIEWS, not imported so that --help stays fast
@@ -25,19 +27,17 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--camera", metavar="VIEW",
                         help=f"one of {_CAMERAS} (default: tracking, the body's own view)")
-    parser.add_argument("--set", action="append", metavar="KEY=VALUE", help="override a parameter (JSON value)")
-    parser.add_argument("--agents", metavar="FILE", help="JSON file of user agents to register first")
+    add_agent_flags(parser)
     parser.set_defaults(func=_run)
 
 
 def _run(args: argparse.Namespace) -> int:
-    from motorsynergy.tasks import load_agents, parse_overrides, resolve
+    from motorsynergy.tasks import resolve
     from motorsynergy.tasks.camera import check_view
     from motorsynergy.tasks.media import check_image_path
     from motorsynergy.tasks.render import render_still_headless
 
-    if args.agents:
-        load_agents(args.agents)
+    overrides = env_overrides(args)
     resolve(args.env_id)  # an unknown id fails here, with the closest ids
     if args.camera is not None:
         check_view(args.camera)
@@ -50,7 +50,7 @@ def _run(args: argparse.Namespace) -> int:
         steps=args.steps,
         seed=args.seed,
         camera=args.camera,
-        overrides=parse_overrides(args.set),
+        overrides=overrides,
         agents=args.agents,
     )
     print(f"wrote {path} ({args.width}x{args.height}, {backend})")
