@@ -48,7 +48,7 @@ __all__ = ["STAGES", "PipelineConfig", "PipelineReport", "check_before_training"
 
 #: TrainConfig fields that say where and how a run is driven, not what it learns.
 _NOT_LEARNING = frozenset({"seeds", "results", "experiment", "resume", "epochs", "name", "checkpoint_every",
-                           "save_buffer", "buffer_retention", "overrides"})
+                           "save_buffer", "buffer_retention", "buffer_device", "overrides"})
 #: Exact resume by default: the replay buffer of the newest checkpoint is kept (see the module docstring).
 EXACT_RESUME = {"save_buffer": True, "buffer_retention": "latest"}
 

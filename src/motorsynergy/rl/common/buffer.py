@@ -118,6 +118,12 @@ class ReplayBuffer:
         packed = unpack_batch(self.sample_packed(rngs, batch_size), self.obs_dim, self.act_dim)
         return Batch(*(np.ascontiguousarray(x) for x in packed))
 
+    def sample_stacked(self, rngs: list[np.random.Generator], batch_size: int, k: int) -> Batch:
+        """``k`` batches per seed stacked on axis 1, ``(n_seeds, k, batch, ...)``: the input of K scanned updates
+        (drawn in the order of ``k`` calls of :meth:`sample`)."""
+        batches = [self.sample(rngs, batch_size) for _ in range(k)]
+        return Batch(*(np.stack(field, axis=1) for field in zip(*batches, strict=True)))
+
     # -- checkpointing -------------------------------------------------------------------------
     def state_arrays(self) -> dict[str, np.ndarray]:
         """The filled part of the ring, field by field, plus pointer and size (for a checkpoint)."""

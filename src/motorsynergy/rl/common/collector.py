@@ -24,7 +24,7 @@ from typing import Any
 import gymnasium
 import numpy as np
 
-from motorsynergy.rl.common.buffer import Batch, ReplayBuffer
+from motorsynergy.rl.common.buffer import ReplayBuffer
 from motorsynergy.rl.common.envs import EnvShape, reset_seed, to_env_action
 from motorsynergy.rl.common.hoststate import HostState
 from motorsynergy.rl.common.seeds import SeedBatch
@@ -134,9 +134,7 @@ class Collector:
             taken += 1
             if taken < k_calls and not last:
                 return learner.act(obs)
-            batches = [buffer.sample(host.rngs, size) for _ in range(taken)]
-            stacked = Batch(*(np.stack(field, axis=1) for field in zip(*batches, strict=True)))
-            call_metrics, action = learner.learn_many(stacked, obs)
+            call_metrics, action = learner.learn_many(buffer.sample_stacked(host.rngs, size, taken), obs)
             metrics.append(call_metrics)
             host.train_steps += taken
             taken = 0

@@ -154,6 +154,10 @@ class TrainConfig:
     on learning is measured in docs/benchmarks.md)."""
     buffer_size: int = 1_000_000
     """Replay capacity (FIFO ring)."""
+    buffer_device: Literal["auto", "host", "device"] = "auto"
+    """Where the replay ring lives: ``"host"`` (numpy; batches copied to the learner each step), ``"device"``
+    (the accelerator: one transition in and the batch indices per step, gathered there), or ``"auto"`` (host on
+    a CPU, device elsewhere). The batches, hence the numbers, are the same either way."""
     warmup_steps: int | None = None
     """Uniform-random env steps before the first epoch; ``None``: the algorithm's default (SAC 1000, TD3 10000)."""
     eval_episodes: int = 3

@@ -37,10 +37,11 @@ import numpy as np
 from motorsynergy.errors import MotorsynergyError
 from motorsynergy.fileio import folder_lock
 from motorsynergy.rl.common import checkpointing
-from motorsynergy.rl.common.buffer import Batch, ReplayBuffer
+from motorsynergy.rl.common.buffer import Batch
 from motorsynergy.rl.common.checkpoint import list_checkpoints, versions
 from motorsynergy.rl.common.collector import TRAIN_STREAM, Collector
 from motorsynergy.rl.common.config import TrainConfig, config_to_dict
+from motorsynergy.rl.common.device_buffer import make_buffer
 from motorsynergy.rl.common.envs import EnvShape, describe_env, env_metadata, make_env
 from motorsynergy.rl.common.evaluate import EVAL_INFO_TERMS
 from motorsynergy.rl.common.evaluate import evaluate as evaluate_seeds
@@ -143,7 +144,8 @@ class Trainer:
         #: run.json entries taken from the env's ``task_info`` (``envs.RECORDED_TASK_INFO``).
         self.env_metadata = env_metadata(self.envs[0])
         self.eval_terms = tuple(eval_terms)
-        self.buffer = ReplayBuffer(len(self.seeds), config.buffer_size, self.spec.obs_dim, self.spec.act_dim)
+        self.buffer = make_buffer(config.buffer_device, len(self.seeds), config.buffer_size, self.spec.obs_dim,
+                                  self.spec.act_dim)
         self.host = HostState.fresh(self.seeds)  # counters and generators: saved and restored as one
         self.collector = Collector(self.envs, self.spec, self.buffer, self.host, config.batch_size,
                                    config.updates_per_call)
