@@ -36,8 +36,6 @@ IGNORED_KEYS = frozenset({"algo_config.warmup_steps"})
 _TRAIN_FIELDS = ("batch_size", "epoch_length", "eval_episodes", "warmup_steps", "updates_per_call")
 #: The value a definition key had before it was recorded (checkpoints written before the key existed).
 _RECORDED_SINCE = {"train.updates_per_call": 1}
-#: ``lr`` sets every optimiser's learning rate present in the algorithm's config.
-_LR_FIELDS = ("actor_lr", "critic_lr", "alpha_lr")
 _UNSET = "(unset)"
 
 
@@ -121,7 +119,10 @@ def apply_overrides(config: Any, items: Iterable[str]) -> Any:
                                     fix="e.g. --override lr=1e-4")
         value = _parse_value(text)
         if key == "lr":
-            names = [n for n in _LR_FIELDS if n in algo_fields]
+            names = list(getattr(algorithm.config_type, "learning_rates", ()))  # the config's own list
+            if not names:
+                raise MotorsynergyError(f"--override lr: the config of {config.algo!r} declares no learning_rates",
+                                        where="--override", fix="override each rate by its field name")
             algo_changes.update(dict.fromkeys(names, value))
             keys += [f"algo_config.{n}" for n in names]
         elif key.startswith("env_kwargs."):
