@@ -29,11 +29,11 @@ def _run(args: argparse.Namespace) -> int:
     from motorsynergy.tasks import env_ids
     from motorsynergy.tasks.catalog import describe, env_table, filter_ids
 
-    overrides = env_overrides(args)
     if args.set and not args.describe:
         raise MotorsynergyError("--set changes the parameters of the id that --describe prints; nothing to change "
                                 "in a list", where="--set", fix="add --describe ID, e.g. --describe HalfCheetah "
                                 "--set mass_scale=2")
+    overrides = env_overrides(args)
     if args.describe:
         try:
             text = describe(args.describe, **overrides)
