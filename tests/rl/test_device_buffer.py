@@ -24,7 +24,8 @@ def test_the_device_ring_holds_and_samples_what_the_host_ring_does_through_a_wra
     _fill(device, 11, np.random.default_rng(0))
     assert (host.pointer, host.size) == (device.pointer, device.size) == (4, 7)
     np.testing.assert_array_equal(np.asarray(device.data), host.data)
-    a, b = [np.random.default_rng(5), np.random.default_rng(6)], [np.random.default_rng(5), np.random.default_rng(6)]
+    a = [np.random.default_rng(5), np.random.default_rng(6)]
+    b = [np.random.default_rng(5), np.random.default_rng(6)]
     for x, y in zip(host.sample(a, 16), device.sample(b, 16), strict=True):
         np.testing.assert_array_equal(x, np.asarray(y))
     for x, y in zip(host.sample_stacked(a, 4, 3), device.sample_stacked(b, 4, 3), strict=True):
