@@ -155,3 +155,33 @@ def test_an_algorithm_module_trains_and_its_own_learning_rate_field_takes_lr(tmp
         assert read_run_json(run)["target_speed"] is None  # a Gymnasium env: no task, no target speed
     finally:
         unregister("ddpg")
+
+
+def test_a_term_for_some_families_only_and_the_registrations_refused():
+    import motorsynergy.tasks as tasks
+    from motorsynergy.errors import MotorsynergyError
+    from motorsynergy.plots.kinds import Kind, register_kind
+    from motorsynergy.tasks.arm import ArmEnv
+    from motorsynergy.tasks.terms import RewardTerm, register_term, unregister_term
+
+    term = RewardTerm("reward_arm_only", "arm_only_weight", raw=lambda env, applied, dtheta: 1.0)
+    try:
+        register_term(term, families=(ArmEnv,))
+        arm = tasks.make("VA4dof-Energy0-v0")
+        arm.reset(seed=0)
+        assert arm.step(np.zeros(4))[4]["reward_arm_only"] == 0.0  # weight 0 by default: off
+        cheetah = tasks.make("HalfCheetah-Energy0-v0")
+        cheetah.reset(seed=0)
+        assert "reward_arm_only" not in cheetah.step(np.zeros(6))[4]
+        with pytest.raises(MotorsynergyError, match="unknown parameter"):
+            tasks.make("HalfCheetah-Energy0-v0", arm_only_weight=1.0)  # not a keyword of the other families
+        with pytest.raises(MotorsynergyError, match="already registered"):
+            register_term(RewardTerm("reward_other", "arm_only_weight", raw=term.raw))
+    finally:
+        unregister_term("reward_arm_only")
+    with pytest.raises(MotorsynergyError, match="raw function"):
+        register_term(RewardTerm("reward_none", "none_weight"))
+    with pytest.raises(MotorsynergyError, match="takes"):
+        register_kind(Kind("bad", "summary:synergy_bars", "runs", "s", "c"))
+    with pytest.raises(MotorsynergyError, match="already registered"):
+        register_kind(Kind("energy", "summary:synergy_bars", "groups", "s", "c"))
