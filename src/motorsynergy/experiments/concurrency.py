@@ -7,7 +7,7 @@ depends on the machine. So it is measured: for ``n = 1 .. cores`` processes, ``n
 training run of the plan's first learner shape start together, and the aggregate env-steps per second of
 wall time is recorded; the fastest ``n`` is the machine's choice. The measurements are cached with the
 speeds of :mod:`motorsynergy.experiments.cost` (same file, keyed by machine and learner shape), so a plan
-pays for them once (about a minute per ``n`` on a small machine).
+pays for them once (three interleaved rounds; about a minute per ``n`` on a small machine).
 """
 
 from __future__ import annotations
@@ -27,7 +27,7 @@ __all__ = ["JOBS_MODEL", "best_jobs", "choose_jobs", "describe", "jobs_argument"
            "usable_cores"]
 
 #: Version of the concurrency measurement; a cached entry of another version is measured again.
-JOBS_MODEL = 1
+JOBS_MODEL = 2
 
 #: The child process: trains STEPS env steps of a job's learner shape and prints its wall seconds.
 _CHILD = """\
@@ -89,11 +89,20 @@ Runner = Callable[[Plan, Job, int, int], float]
 
 
 def measure_concurrency(plan: Plan, job: Job, cores: int | None = None, steps: int = 600,
-                        runner: Runner | None = None) -> dict[str, Any]:
-    """``{"rates": {n: aggregate env-steps/s}, "best": n}`` for ``n = 1 .. cores`` processes side by side."""
+                        runner: Runner | None = None, rounds: int = 3) -> dict[str, Any]:
+    """``{"rates": {n: aggregate env-steps/s}, "best": n}`` for ``n = 1 .. cores`` processes side by side.
+
+    The counts are measured in ``rounds`` interleaved rounds (1, 2, .., 1, 2, ..) and each keeps its best
+    round: on a shared VM the machine's speed drifts by tens of percent within a minute (measured:
+    one process 431-824 env-steps/s on the same 2 cores), and a single pass would credit that drift to
+    the count measured second.
+    """
     cores = cores or usable_cores()
     run = runner or _run_together
-    rates = {n: float(run(plan, job, n, steps)) for n in range(1, cores + 1)}
+    rates = {n: 0.0 for n in range(1, cores + 1)}
+    for _ in range(max(1, int(rounds))):
+        for n in rates:
+            rates[n] = max(rates[n], float(run(plan, job, n, steps)))
     return {"rates": {str(n): r for n, r in rates.items()}, "best": best_jobs(rates), "model": JOBS_MODEL,
             "cores": cores, "measured": time.time()}
 
