@@ -33,6 +33,7 @@ from motorsynergy.plots.notes import add_note
 from motorsynergy.plots.style import COLUMN, PAGE, color, format_steps, new_figure, shared_legend, styled
 from motorsynergy.rundata import load_rollouts, rollout_path
 from motorsynergy.synergy.analysis import CheckpointSynergy, analyze_checkpoint
+from motorsynergy.synergy.decomposition import flip_signs
 from motorsynergy.synergy.settings import AnalysisSettings, analysis_settings
 
 __all__ = [
@@ -111,8 +112,7 @@ def oriented_factors(dec: Any, n: int) -> tuple[np.ndarray, np.ndarray, np.ndarr
         if dec.kind == "spatiotemporal":
             signs = np.sign(c.mean(axis=0))
         else:
-            flat = w.reshape(n, -1)
-            signs = np.sign(flat[np.arange(n), np.argmax(np.abs(flat), axis=1)])
+            signs = flip_signs(w.reshape(n, -1))  # the decompositions' own sign rule
         signs[signs == 0] = 1.0
         w *= signs.reshape((-1,) + (1,) * (w.ndim - 1))
         c *= signs

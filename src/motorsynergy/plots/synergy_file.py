@@ -23,15 +23,14 @@ import numpy as np
 from matplotlib.figure import Figure
 
 from motorsynergy.plots.style import PAGE, color
+from motorsynergy.synergy.decomposition import flip_signs
 
 __all__ = ["draw_synergy_file", "oriented"]
 
 
 def oriented(w: np.ndarray, c: np.ndarray, kind: str) -> tuple[np.ndarray, np.ndarray]:
     """Flip each synergy (first axis of ``w``, last of ``c``) so that its largest-magnitude loading is positive."""
-    flat = w.reshape(w.shape[0], -1)
-    signs = np.sign(flat[np.arange(flat.shape[0]), np.argmax(np.abs(flat), axis=1)])
-    signs[signs == 0] = 1.0
+    signs = flip_signs(w.reshape(w.shape[0], -1))  # the decompositions' own sign rule
     w = w * signs.reshape((-1,) + (1,) * (w.ndim - 1))
     c = c * signs
     return w, c
