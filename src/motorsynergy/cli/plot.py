@@ -18,9 +18,6 @@ __all__ = ["OPTIONS", "register"]
 
 #: The flags of :class:`FigureOptions`; each kind receives the ones its function takes.
 OPTIONS = Options(FigureOptions)
-#: Flag field -> the figure functions' keyword it sets.
-_KEYWORD = {"epoch": "epoch", "definition": "definition", "pure": "performance", "joint_names": "joint_names",
-            "metrics": "metrics"}
 
 _DESCRIPTION = (
     "Draw one figure type from the tables of runs (synergy.csv, synergy_long.csv, progress.csv, rollouts). "
@@ -81,8 +78,9 @@ def _handler(args: argparse.Namespace) -> int:
     given = OPTIONS.values(args)
     figure = build(FigureOptions, given, where="command line")
     accepted = kind_options(kind)
+    keywords = FigureOptions.keywords
     refused = [f"--{name.replace('_', '-')}" for name in given
-               if name in _KEYWORD and _KEYWORD[name] not in accepted]
+               if name in keywords and keywords[name] not in accepted]
     if refused:
         raise MotorsynergyError(f"{kind.name} takes no {', '.join(refused)}", where="plot",
                                 fix=f"leave it out; {kind.name} takes {', '.join(accepted) or 'no options'}")

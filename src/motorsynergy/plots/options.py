@@ -4,7 +4,7 @@ its flags from them; a figure kind receives the options its function takes (:fun
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Literal
+from typing import ClassVar, Literal
 
 __all__ = ["FigureOptions"]
 
@@ -12,6 +12,11 @@ __all__ = ["FigureOptions"]
 @dataclass(frozen=True)
 class FigureOptions:
     """How one figure is drawn and written (docs/figures.md)."""
+
+    #: Field -> the figure functions' keyword it sets (``pure`` is ``performance="PP"``); the other fields
+    #: (``dpi``, ``png_only``) are about the file, not the drawing.
+    keywords: ClassVar[dict[str, str]] = {"epoch": "epoch", "definition": "definition", "pure": "performance",
+                                          "joint_names": "joint_names", "metrics": "metrics"}
 
     epoch: int | None = None
     """checkpoint of one-run figures; None: the last."""
