@@ -93,3 +93,21 @@ def test_a_synergy_tool_nmf_option_without_nmf_is_refused(tmp_path, capsys):
         from motorsynergy.synergy.options import CountThresholds
 
         CountThresholds(vaf_threshold=1.5)
+
+
+def test_lr_sets_the_configs_learning_rates_and_a_config_without_them_is_refused():
+    from dataclasses import dataclass
+
+    from motorsynergy.rl import TrainConfig
+    from motorsynergy.rl.common.rundef import apply_overrides
+    from motorsynergy.rl.registry import learning_rate_fields
+
+    assert apply_overrides(TrainConfig(algo="td3"), ["lr=0.01"]).overrides == ("algo_config.actor_lr",
+                                                                               "algo_config.critic_lr")
+
+    @dataclass(frozen=True)
+    class NoRates:
+        lr: float = 1e-3
+
+    with pytest.raises(MotorsynergyError, match="--lr: the config of 'x' declares no learning_rates"):
+        learning_rate_fields(NoRates, "x", "--lr")

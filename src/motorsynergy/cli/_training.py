@@ -74,13 +74,11 @@ def config_from_args(args: argparse.Namespace, options: Options, root: type, tra
     if args.set:
         train["env_kwargs"] = {**dict(train.get("env_kwargs") or {}), **parse_overrides(args.set)}
     if args.lr is not None:
+        from motorsynergy.rl.registry import learning_rate_fields
+
         algo = str(train.get("algo", "sac"))
         config_type = options.algo_configs.get(algo)
-        rates = tuple(getattr(config_type, "learning_rates", ()))
-        if config_type is not None and not rates:
-            raise MotorsynergyError(f"--lr: the config of {algo!r} declares no learning_rates", where="--lr",
-                                    fix="set each rate with --algo-config.NAME, or give the config class "
-                                        "learning_rates: ClassVar[tuple[str, ...]] = (...)")
+        rates = () if config_type is None else learning_rate_fields(config_type, algo, "--lr")
         algo_config = train.setdefault("algo_config", {})
         for name in rates:  # a field given by its own flag wins over --lr
             if name not in given_train.get("algo_config", {}):

@@ -20,7 +20,8 @@ from typing import Any
 
 from motorsynergy.errors import MotorsynergyError
 
-__all__ = ["Algorithm", "algorithm_names", "config_types", "get_algorithm", "register", "unregister"]
+__all__ = ["Algorithm", "algorithm_names", "config_types", "get_algorithm", "learning_rate_fields", "register",
+           "unregister"]
 
 
 @dataclass(frozen=True)
@@ -104,6 +105,17 @@ def config_types() -> dict[str, type]:
                 out[package] = value
     out.update({name: algorithm.config_type for name, algorithm in _REGISTRY.items()})
     return out
+
+
+def learning_rate_fields(config_type: type, algo: str, where: str) -> tuple[str, ...]:
+    """The fields an ``lr`` setting sets: the config's ``learning_rates`` class attribute (every optimiser's
+    rate); a config without one is refused, since ``lr`` would then change nothing."""
+    rates = tuple(getattr(config_type, "learning_rates", ()))
+    if not rates:
+        raise MotorsynergyError(f"{where}: the config of {algo!r} declares no learning_rates", where=where,
+                                fix="set each rate by its field name, or give the config class "
+                                    "learning_rates: ClassVar[tuple[str, ...]] = (...)")
+    return rates
 
 
 def algorithm_names() -> list[str]:

@@ -102,7 +102,7 @@ def apply_overrides(config: Any, items: Iterable[str]) -> Any:
     ``batch_size``, ``epoch_length``, ``eval_episodes``, ``warmup_steps``, ``updates_per_call``. VALUE is JSON
     (``1e-4``, ``true``, ``"text"``) or a bare string.
     """
-    from motorsynergy.rl.registry import get_algorithm
+    from motorsynergy.rl.registry import get_algorithm, learning_rate_fields
 
     algorithm = get_algorithm(config.algo)
     algo_config = config.algo_config if config.algo_config is not None else algorithm.config_type()
@@ -119,10 +119,7 @@ def apply_overrides(config: Any, items: Iterable[str]) -> Any:
                                     fix="e.g. --override lr=1e-4")
         value = _parse_value(text)
         if key == "lr":
-            names = list(getattr(algorithm.config_type, "learning_rates", ()))  # the config's own list
-            if not names:
-                raise MotorsynergyError(f"--override lr: the config of {config.algo!r} declares no learning_rates",
-                                        where="--override", fix="override each rate by its field name")
+            names = list(learning_rate_fields(algorithm.config_type, config.algo, "--override lr"))
             algo_changes.update(dict.fromkeys(names, value))
             keys += [f"algo_config.{n}" for n in names]
         elif key.startswith("env_kwargs."):
