@@ -17,7 +17,7 @@ from pathlib import Path
 import pytest
 
 from motorsynergy.errors import MotorsynergyError
-from motorsynergy.experiments.cost import JobCost, job_cost, plan_costs
+from motorsynergy.experiments.cost import JobCost, _shape, job_cost, longest_first, plan_costs
 from motorsynergy.experiments.plan import SHIPPED_PLANS
 from motorsynergy.experiments.plan_file import load_plan
 from motorsynergy.experiments.reproduce import JobResult, Overview, reproduce, select_jobs
@@ -217,6 +217,50 @@ def test_plan_costs_use_the_cache_without_measuring(tmp_path, monkeypatch):
                           "XDG_CACHE_HOME": str(tmp_path / "cache")}, check=True).stdout
     assert "7 runs, 21 jobs, 630,000 training env steps" in out and "no measured speed" in out
     assert "CPU: unknown" in out and "0.00 h" not in out  # no sum over the measured part posing as the cost
+
+
+def test_longest_jobs_start_first_by_the_cached_speeds(tmp_path, monkeypatch):
+    """LPT order: the slowest shape's jobs first, equal estimates in plan order, nothing measured."""
+    monkeypatch.setenv("XDG_CACHE_HOME", str(tmp_path / "cache"))
+    jobs = load_plan("paper1").jobs("quick", tmp_path)
+    labels = [j.label for j in jobs]
+    assert [j.label for j in longest_first(jobs)] == labels  # no cache: all 50 000 steps, plan order kept
+    by_shape: dict[str, object] = {}
+    for job in jobs:  # HC and HCheavy share one shape: the first job names it
+        by_shape.setdefault(json.dumps(_shape(job)), job)
+    speeds = {"HC-TD3 seed 1": 900.0, "HC seed 1": 400.0, "FC seed 1": 100.0}
+    cache = {}
+    for key, job in by_shape.items():
+        rate = speeds.get(job.label, 500.0)
+        cache[json.dumps(["some:other:machine", *json.loads(key)])] = {"train": 1.0, "rollout": 1e9}
+        cache[json.dumps(["any:" + _here_suffix(), *json.loads(key)])] = {"train": rate, "rollout": 1e9}
+    (tmp_path / "cache" / "motorsynergy").mkdir(parents=True)
+    (tmp_path / "cache" / "motorsynergy" / "speeds.json").write_text(json.dumps(cache))
+    order = [j.label for j in longest_first(jobs)]
+    assert order[:3] == ["FC seed 1", "FC seed 2", "FC seed 3"]  # this machine's entry wins over the others
+    assert order[-3:] == ["HC-TD3 seed 1", "HC-TD3 seed 2", "HC-TD3 seed 3"]
+    assert sorted(order) == sorted(labels)
+
+
+def _here_suffix() -> str:
+    from importlib.metadata import version
+
+    from motorsynergy.experiments.cost import _cpu_model
+
+    return f"{_cpu_model()}:jax-{version('jax')}"
+
+
+def test_the_coordinator_starts_no_jax_backend():
+    """Reading and costing a plan must not start JAX's backend: on a GPU it would take device memory."""
+    code = ("from motorsynergy.experiments.plan_file import load_plan\n"
+            "from motorsynergy.experiments.cost import longest_first\n"
+            "from motorsynergy.experiments.reproduce import check_plan_jobs\n"
+            "jobs = load_plan('paper1').jobs('quick', 'results')\n"
+            "check_plan_jobs(jobs); longest_first(jobs)\n"
+            "from jax._src import xla_bridge\n"
+            "print(sorted(xla_bridge._backends))\n")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
+    assert out.stdout.strip().splitlines()[-1] == "[]"
 
 
 def test_overview_counts_and_estimates(tmp_path):

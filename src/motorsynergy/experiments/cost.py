@@ -45,7 +45,7 @@ from typing import Any
 
 from motorsynergy.experiments.plan import Job, Plan
 
-__all__ = ["JobCost", "cache_path", "job_cost", "measure_speed", "plan_costs", "speed_key"]
+__all__ = ["JobCost", "cache_path", "job_cost", "longest_first", "measure_speed", "plan_costs", "speed_key"]
 
 #: Parameter copies in a checkpoint's learner state (online, target, two Adam moments, policy, slack).
 _PARAM_COPIES = 6
@@ -73,15 +73,15 @@ def _machine() -> str:
     import jax
 
     device = jax.devices()[0]
-    cpu = ""
+    return f"{device.platform}:{getattr(device, 'device_kind', '')}:{_cpu_model()}:jax-{jax.__version__}"
+
+
+def _cpu_model() -> str:
     try:
-        for line in Path("/proc/cpuinfo").read_text().splitlines():
-            if line.startswith("model name"):
-                cpu = line.split(":", 1)[1].strip()
-                break
+        lines = Path("/proc/cpuinfo").read_text().splitlines()
     except OSError:
-        cpu = platform.processor()
-    return f"{device.platform}:{getattr(device, 'device_kind', '')}:{cpu}:jax-{jax.__version__}"
+        return platform.processor()
+    return next((line.split(":", 1)[1].strip() for line in lines if line.startswith("model name")), "")
 
 
 def _dims(job: Job) -> tuple[int, int]:
@@ -107,11 +107,16 @@ def speed_key(job: Job) -> str:
     The update is what costs (docs/training.md: arithmetic-bound), so envs of the same observation
     and action sizes share one measurement (the paper envs step 5-25 thousand times a second alone).
     """
+    return json.dumps([_machine(), *_shape(job)])
+
+
+def _shape(job: Job) -> list[Any]:
+    """The learner shape part of :func:`speed_key`: algorithm, widths, batch, precision, dims."""
     train = job.config.train
     algo_config = train.algo_config
     hidden = list(getattr(algo_config, "hidden", ()))
     dtype = getattr(algo_config, "matmul_dtype", "float32")
-    return json.dumps([_machine(), train.algo, hidden, int(train.batch_size), dtype, *_dims(job)])
+    return [train.algo, hidden, int(train.batch_size), dtype, *_dims(job)]
 
 
 def _read_cache() -> dict[str, Any]:
@@ -229,3 +234,44 @@ def plan_costs(plan: Plan, scale: str, results: str | Path = "results", *, measu
     if changed:
         _write_cache(cache)
     return [job_cost(job, speeds[speed_key(job)]) for job in jobs]
+
+
+def longest_first(jobs: Sequence[Job]) -> list[Job]:
+    """``jobs`` in the order a pool of workers finishes soonest: the longest estimated first.
+
+    Greedy longest-processing-time scheduling: with the long jobs started first, the short ones
+    fill the gaps at the end, and no worker idles while one long job is left alone (on Paper 1's
+    quick plan, the FullCheetah jobs, about twice as long as the others, came last in plan order).
+    The estimate is :func:`job_cost`'s from the cached speeds only: nothing is measured, and JAX's
+    backend is not started (the coordinator of ``reproduce`` must not take GPU memory), so a shape's speed is
+    the cached one of this CPU model and JAX version where there is one, else any cached one. A job
+    whose shape has no cached speed is ranked by its env steps at the slowest cached speed (all by
+    env steps when nothing is cached). Equal estimates keep the plan's order.
+    """
+    speeds = _cached_speeds_by_shape()
+    costs = [job_cost(job, speeds.get(json.dumps(_shape(job)))) for job in jobs]
+    known = [c.seconds / max(c.env_steps, 1) for c in costs if c.seconds is not None]
+    per_step = max(known) if known else 1.0
+    ranked = sorted(range(len(jobs)), key=lambda i: -(costs[i].seconds if costs[i].seconds is not None
+                                                       else costs[i].env_steps * per_step))
+    return [jobs[i] for i in ranked]
+
+
+def _cached_speeds_by_shape() -> dict[str, dict[str, float]]:
+    """Cached speeds keyed by learner shape alone; this CPU model's and JAX version's win."""
+    from importlib.metadata import PackageNotFoundError, version
+
+    try:
+        here = f":{_cpu_model()}:jax-{version('jax')}"
+    except PackageNotFoundError:
+        here = "\0"
+    entries = []
+    for key, speed in _read_cache().items():
+        try:
+            machine, *shape = json.loads(key)
+        except (ValueError, TypeError):
+            continue
+        if isinstance(speed, dict) and "train" in speed:
+            entries.append((str(machine).endswith(here), json.dumps(shape), speed))
+    # other machines' first, then this one's over them
+    return {shape: speed for _, shape, speed in sorted(entries, key=lambda e: e[0])}

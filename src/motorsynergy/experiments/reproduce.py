@@ -27,6 +27,7 @@ from pathlib import Path
 from typing import Any, TextIO
 
 from motorsynergy.errors import MotorsynergyError
+from motorsynergy.experiments.cost import longest_first
 from motorsynergy.experiments.executors.local import run_local, stop_workers
 from motorsynergy.experiments.jobs import (
     JOB_STAGES,
@@ -207,7 +208,7 @@ def reproduce(
             else:
                 raise MotorsynergyError(f"unknown executor {executor!r}", where="--executor",
                                         fix="use local or ray")
-        out.results = runner(plan, selected, results, experiment, int(jobs), overview)
+        out.results = runner(plan, longest_first(selected), results, experiment, int(jobs), overview)
         overview.close()
         progress = Progress(stream)
         for failure in out.failures:

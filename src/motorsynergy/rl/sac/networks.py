@@ -11,6 +11,7 @@ stable softplus form of the correction). The deterministic action is :math:`\tan
 
 from __future__ import annotations
 
+import math
 from collections.abc import Sequence
 
 import jax
@@ -20,7 +21,10 @@ from motorsynergy.rl.common.networks import MLP
 
 __all__ = ["deterministic_action", "policy_network", "sample_action"]
 
-_LOG_SQRT_2PI = 0.5 * float(jnp.log(2.0 * jnp.pi))
+#: log sqrt(2 pi), a Python float: computing it with jnp at import would start JAX's backend in
+#: every process that imports the algorithms (a GPU coordinator would take device memory). It is
+#: the same float32 as the jnp value the learning call used before.
+_LOG_SQRT_2PI = 0.5 * math.log(2.0 * math.pi)
 
 
 def policy_network(hidden: Sequence[int], act_dim: int, matmul_dtype: str = "float32") -> MLP:
