@@ -279,6 +279,26 @@ def test_overview_counts_and_estimates(tmp_path):
     assert stream.getvalue().count("\n") <= 4  # a line per event, not per epoch
 
 
+def test_overview_starts_from_plans_estimate_and_calibrates_it(tmp_path):
+    """Before any job ends the time left is plan's estimate over the workers; then it is scaled by
+    the finished jobs' measured / estimated seconds."""
+    jobs = load_plan("paper3").jobs("quick", tmp_path)[:4]
+    estimates = {jobs[0].label: 100.0, jobs[1].label: 200.0, jobs[2].label: 300.0, jobs[3].label: 400.0}
+    view = Overview("paper3", jobs, 2, io.StringIO(), every=0.0, tty=False, estimates=estimates)
+    assert view.eta() == pytest.approx(1000 / 2)  # nothing started: plan's estimate, 2 workers
+    view.job_started(jobs[0])
+    view.job_started(jobs[1])
+    view.started[jobs[1].label] -= 50  # 50 s into its 200, between stages (no own estimate)
+    assert view.eta() == pytest.approx((100 + 150 + 300 + 400) / 2, abs=1.0)
+    view.job_finished(JobResult(jobs[0], 0, 200.0, tmp_path / "x.log"))  # took twice its estimate
+    assert view.calibration() == pytest.approx(2.0)
+    view.update({jobs[1].label: {"stage": "train", "eta": 120.0}})
+    assert view.eta() == pytest.approx((120 + 2 * 300 + 2 * 400) / 2)
+    # a job without an estimate falls back to steps x the measured seconds per step
+    partial = Overview("paper3", jobs, 1, io.StringIO(), every=0.0, tty=False, estimates={jobs[0].label: 10.0})
+    assert partial.eta() is None  # nothing measured yet for the other three
+
+
 def test_overview_never_says_nothing_is_left_while_jobs_run(tmp_path):
     jobs = load_plan("paper3").jobs("quick", tmp_path)[:4]
     view = Overview("paper3", jobs, 2, io.StringIO(), every=0.0, tty=False)

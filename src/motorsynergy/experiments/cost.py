@@ -45,7 +45,8 @@ from typing import Any
 
 from motorsynergy.experiments.plan import Job, Plan
 
-__all__ = ["JobCost", "cache_path", "job_cost", "longest_first", "measure_speed", "plan_costs", "speed_key"]
+__all__ = ["JobCost", "cache_path", "cached_estimates", "job_cost", "longest_first", "measure_speed", "plan_costs",
+           "speed_key"]
 
 #: Parameter copies in a checkpoint's learner state (online, target, two Adam moments, policy, slack).
 _PARAM_COPIES = 6
@@ -236,25 +237,32 @@ def plan_costs(plan: Plan, scale: str, results: str | Path = "results", *, measu
     return [job_cost(job, speeds[speed_key(job)]) for job in jobs]
 
 
-def longest_first(jobs: Sequence[Job]) -> list[Job]:
+def cached_estimates(jobs: Sequence[Job]) -> dict[str, float]:
+    """Each job's estimated seconds on one core (:func:`job_cost`) from the cached speeds alone, by label.
+
+    Nothing is measured, and JAX's backend is not started (the coordinator of ``reproduce`` must not
+    take GPU memory), so a shape's speed is the cached one of this CPU model and JAX version where
+    there is one, else any cached one. Jobs whose shape has no cached speed are left out.
+    """
+    speeds = _cached_speeds_by_shape()
+    costs = (job_cost(job, speeds.get(json.dumps(_shape(job)))) for job in jobs)
+    return {c.job.label: c.seconds for c in costs if c.seconds is not None}
+
+
+def longest_first(jobs: Sequence[Job], estimates: dict[str, float] | None = None) -> list[Job]:
     """``jobs`` in the order a pool of workers finishes soonest: the longest estimated first.
 
     Greedy longest-processing-time scheduling: with the long jobs started first, the short ones
     fill the gaps at the end, and no worker idles while one long job is left alone (on Paper 1's
     quick plan, the FullCheetah jobs, about twice as long as the others, came last in plan order).
-    The estimate is :func:`job_cost`'s from the cached speeds only: nothing is measured, and JAX's
-    backend is not started (the coordinator of ``reproduce`` must not take GPU memory), so a shape's speed is
-    the cached one of this CPU model and JAX version where there is one, else any cached one. A job
-    whose shape has no cached speed is ranked by its env steps at the slowest cached speed (all by
-    env steps when nothing is cached). Equal estimates keep the plan's order.
+    ``estimates`` default to :func:`cached_estimates`; a job without one is ranked by its env steps
+    at the slowest estimated rate (all by env steps when there is none). Equal estimates keep the
+    plan's order.
     """
-    speeds = _cached_speeds_by_shape()
-    costs = [job_cost(job, speeds.get(json.dumps(_shape(job)))) for job in jobs]
-    known = [c.seconds / max(c.env_steps, 1) for c in costs if c.seconds is not None]
+    estimates = cached_estimates(jobs) if estimates is None else estimates
+    known = [estimates[j.label] / max(j.env_steps, 1) for j in jobs if j.label in estimates]
     per_step = max(known) if known else 1.0
-    ranked = sorted(range(len(jobs)), key=lambda i: -(costs[i].seconds if costs[i].seconds is not None
-                                                       else costs[i].env_steps * per_step))
-    return [jobs[i] for i in ranked]
+    return sorted(jobs, key=lambda j: -estimates.get(j.label, j.env_steps * per_step))
 
 
 def _cached_speeds_by_shape() -> dict[str, dict[str, float]]:

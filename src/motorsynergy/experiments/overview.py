@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 import time
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
 from typing import Any, TextIO
 
 from motorsynergy.experiments.jobs import JobResult
@@ -22,8 +22,10 @@ class Overview:
     """
 
     def __init__(self, title: str, jobs: Sequence[Job], n_workers: int, stream: TextIO | None = None,
-                 *, every: float = 60.0, tty: bool | None = None) -> None:
+                 *, every: float = 60.0, tty: bool | None = None,
+                 estimates: Mapping[str, float] | None = None) -> None:
         self.title = title
+        self.estimates = dict(estimates or {})
         self.jobs = list(jobs)
         self.n_workers = max(1, n_workers)
         self.stream = stream
@@ -59,7 +61,7 @@ class Overview:
 
     # text
     def seconds_per_step(self) -> float | None:
-        done = [r for r in self.finished.values() if r.ok and not r.skipped and r.seconds > 30]
+        done = self._measured()
         if done:
             return sum(r.seconds for r in done) / sum(r.job.env_steps for r in done)
         rates = []
@@ -70,18 +72,40 @@ class Overview:
                 rates.append((time.time() - start + float(status["eta"])) / job.env_steps)
         return sum(rates) / len(rates) if rates else None
 
+    def _measured(self) -> list[JobResult]:
+        return [r for r in self.finished.values() if r.ok and not r.skipped and r.seconds > 30]
+
+    def calibration(self) -> float:
+        """Measured over estimated seconds of the finished jobs that have an estimate (1 before any)."""
+        done = [r for r in self._measured() if r.job.label in self.estimates]
+        estimated = sum(self.estimates[r.job.label] for r in done)
+        return sum(r.seconds for r in done) / estimated if estimated > 0 else 1.0
+
+    def job_seconds(self, job: Job, rate: float | None) -> float | None:
+        """A job's expected seconds: ``plan``'s estimate x :meth:`calibration`, else its steps x ``rate``."""
+        if job.label in self.estimates:
+            return self.estimates[job.label] * self.calibration()
+        return job.env_steps * rate if rate is not None else None
+
     def eta(self) -> float | None:
+        """Seconds left: the running jobs' own estimates (else expected minus elapsed), plus the queued
+        jobs' expected seconds (:meth:`job_seconds`), over the workers; ``None`` when nothing is known."""
         rate = self.seconds_per_step()
-        if rate is None:
-            return None
         running = [j for j in self.jobs if j.label in self.started and j.label not in self.finished]
         queued = [j for j in self.jobs if j.label not in self.started]
         now = time.time()
         left = 0.0
-        for job in running:  # the job's own estimate; between stages (no estimate) the plan's average rate
+        for job in running:  # the job's own estimate; between stages (no estimate) the expected seconds
             own = float(self.status.get(job.label, {}).get("eta") or 0.0)
-            left += own if own > 0 else max(job.env_steps * rate - (now - self.started[job.label]), 0.0)
-        left += sum(j.env_steps * rate for j in queued)
+            expected = self.job_seconds(job, rate)
+            if own <= 0 and expected is None:
+                return None
+            left += own if own > 0 else max(expected - (now - self.started[job.label]), 0.0)
+        for job in queued:
+            expected = self.job_seconds(job, rate)
+            if expected is None:
+                return None
+            left += expected
         left /= self.n_workers
         return max(left, 1.0) if running else left  # never "0 s left" while a job runs
 

@@ -27,7 +27,7 @@ from pathlib import Path
 from typing import Any, TextIO
 
 from motorsynergy.errors import MotorsynergyError
-from motorsynergy.experiments.cost import longest_first
+from motorsynergy.experiments.cost import cached_estimates, longest_first
 from motorsynergy.experiments.executors.local import run_local, stop_workers
 from motorsynergy.experiments.jobs import (
     JOB_STAGES,
@@ -196,7 +196,9 @@ def reproduce(
         raise MotorsynergyError(f"--jobs must be >= 1, got {jobs}", where="--jobs", fix="e.g. --jobs 2")
     out = ReproduceResult(experiment)
     with folder_lock(experiment, what=f"experiment {experiment}"):
-        overview = Overview(f"{plan.name} at scale {scale!r}", selected, int(jobs), stream, tty=tty)
+        estimates = cached_estimates(selected)  # plan's estimate, from the cached speeds
+        overview = Overview(f"{plan.name} at scale {scale!r}", selected, int(jobs), stream, tty=tty,
+                            estimates=estimates)
         if runner is None:
             if executor == "local":
                 runner = run_local
@@ -208,7 +210,7 @@ def reproduce(
             else:
                 raise MotorsynergyError(f"unknown executor {executor!r}", where="--executor",
                                         fix="use local or ray")
-        out.results = runner(plan, longest_first(selected), results, experiment, int(jobs), overview)
+        out.results = runner(plan, longest_first(selected, estimates), results, experiment, int(jobs), overview)
         overview.close()
         progress = Progress(stream)
         for failure in out.failures:

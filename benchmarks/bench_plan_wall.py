@@ -1,0 +1,90 @@
+"""A plan's measured wall time against ``plan``'s estimate and against its jobs' summed training time.
+
+Runs ``reproduce PLAN --scale S --jobs N`` into a fresh results folder (or only reads one that such a
+run left, with ``--read``) and reports, for the job phase (first job started to last job ended, from the
+jobs' status files):
+
+* **estimate**: ``plan``'s estimate from this machine's cached speeds (the ``plan`` command's own
+  number: job seconds on one core / N);
+* **training time**: each job's training stage, the last ``wall_time_s`` of its ``progress.csv``
+  (training with its per-epoch evaluation), summed over the jobs and divided by N; the issue's target
+  is wall <= 1.2 x this (start-up, compilation, collection, analysis and idle workers at the end are
+  the rest);
+* wall and CPU time of the whole command (the workers' CPU included), and the machine.
+
+    .venv/bin/python benchmarks/bench_plan_wall.py paper1 quick --jobs 2 --results /tmp/p1q --out FILE.json
+"""
+
+from __future__ import annotations
+
+import argparse
+import csv
+import json
+import os
+import platform
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+from motorsynergy.experiments.cost import plan_costs
+from motorsynergy.experiments.plan_file import load_plan
+
+
+def job_phase(experiment: Path) -> tuple[float, int]:
+    """Seconds from the first job's start to the last job's end, and the number of jobs, from the status files."""
+    statuses = [json.loads(p.read_text()) for p in sorted((experiment / "jobs").glob("*.json"))]
+    if not statuses or any(s.get("state") != "done" for s in statuses):
+        raise SystemExit(f"{experiment}: not every job is done; run reproduce to the end first")
+    return max(s["updated"] for s in statuses) - min(s["started"] for s in statuses), len(statuses)
+
+
+def training_seconds(experiment: Path) -> list[float]:
+    """Each run's training stage (epochs with their evaluation), from its progress.csv."""
+    out = []
+    for path in sorted(experiment.glob("*/*/seed-*/progress.csv")):
+        with path.open() as handle:
+            rows = list(csv.DictReader(handle))
+        out.append(float(rows[-1]["wall_time_s"]))
+    return out
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    parser.add_argument("plan")
+    parser.add_argument("scale")
+    parser.add_argument("--jobs", type=int, default=2)
+    parser.add_argument("--results", type=Path, required=True)
+    parser.add_argument("--read", action="store_true", help="only read a finished run in --results")
+    parser.add_argument("--out", type=Path)
+    args = parser.parse_args()
+    plan = load_plan(args.plan)
+    costs = plan_costs(plan, args.scale, args.results, measure=False)
+    if any(c.seconds is None for c in costs):
+        raise SystemExit("no cached speed for some jobs: run `motorsynergy plan` for this plan once first")
+    estimate = sum(c.seconds for c in costs) / args.jobs
+    out: dict = {"plan": args.plan, "scale": args.scale, "jobs": args.jobs, "date": time.strftime("%Y-%m-%d"),
+                 "machine": platform.processor() or platform.machine(), "cpus": os.cpu_count(),
+                 "estimate_s": estimate}
+    if not args.read:
+        wall, before = time.perf_counter(), os.times()
+        subprocess.run([sys.executable, "-m", "motorsynergy", "reproduce", args.plan, "--scale", args.scale,
+                        "--jobs", str(args.jobs), "--results", str(args.results)], check=True)
+        after = os.times()
+        out["command_wall_s"] = time.perf_counter() - wall
+        out["command_cpu_s"] = (after.children_user + after.children_system
+                                - before.children_user - before.children_system)
+    experiment = args.results / plan.experiment(args.scale)
+    out["job_phase_wall_s"], out["n_jobs"] = job_phase(experiment)
+    training = training_seconds(experiment)
+    out["training_s_per_worker"] = sum(training) / args.jobs
+    out["wall_over_estimate"] = out["job_phase_wall_s"] / estimate
+    out["wall_over_training"] = out["job_phase_wall_s"] / out["training_s_per_worker"]
+    print(json.dumps(out, indent=1))
+    if args.out:
+        args.out.parent.mkdir(parents=True, exist_ok=True)
+        args.out.write_text(json.dumps(out, indent=1) + "\n")
+
+
+if __name__ == "__main__":
+    main()
