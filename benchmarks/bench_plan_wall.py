@@ -21,13 +21,12 @@ import argparse
 import csv
 import json
 import os
-import platform
 import subprocess
 import sys
 import time
 from pathlib import Path
 
-from motorsynergy.experiments.cost import plan_costs
+from motorsynergy.experiments.cost import cpu_model, plan_costs
 from motorsynergy.experiments.plan_file import load_plan
 
 
@@ -64,7 +63,7 @@ def main() -> None:
         raise SystemExit("no cached speed for some jobs: run `motorsynergy plan` for this plan once first")
     estimate = sum(c.seconds for c in costs) / args.jobs
     out: dict = {"plan": args.plan, "scale": args.scale, "jobs": args.jobs, "date": time.strftime("%Y-%m-%d"),
-                 "machine": platform.processor() or platform.machine(), "cpus": os.cpu_count(),
+                 "machine": cpu_model(), "cpus": os.cpu_count(),
                  "estimate_s": estimate}
     if not args.read:
         wall, before = time.perf_counter(), os.times()

@@ -172,6 +172,16 @@ def rollout_files(run: str | os.PathLike[str]) -> list[tuple[int, Path]]:
     return sorted(files)
 
 
+def require_rollout_files(run: str | os.PathLike[str]) -> list[tuple[int, Path]]:
+    """:func:`rollout_files`, refused when there are none (nothing to analyse yet)."""
+    files = rollout_files(run)
+    if not files:
+        raise MotorsynergyError("no rollout files (rollouts/<epoch>.npz)", where=str(run),
+                                fix="collect the run's checkpoints first (`motorsynergy collect RUN`), or import "
+                                "the reference's data (`motorsynergy import-legacy`)")
+    return files
+
+
 @dataclass
 class Rollouts:
     """The rollouts of one checkpoint (shapes in the module docstring)."""

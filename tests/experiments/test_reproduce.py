@@ -245,9 +245,9 @@ def test_longest_jobs_start_first_by_the_cached_speeds(tmp_path, monkeypatch):
 def _here_suffix() -> str:
     from importlib.metadata import version
 
-    from motorsynergy.experiments.cost import _cpu_model
+    from motorsynergy.experiments.cost import cpu_model
 
-    return f"{_cpu_model()}:jax-{version('jax')}"
+    return f"{cpu_model()}:jax-{version('jax')}"
 
 
 def test_the_coordinator_starts_no_jax_backend():

@@ -45,8 +45,8 @@ from typing import Any
 
 from motorsynergy.experiments.plan import Job, Plan
 
-__all__ = ["JobCost", "cache_path", "cached_estimates", "job_cost", "longest_first", "measure_speed", "plan_costs",
-           "speed_key"]
+__all__ = ["JobCost", "cache_path", "cached_estimates", "cpu_model", "job_cost", "longest_first", "measure_speed",
+           "plan_costs", "speed_key"]
 
 #: Parameter copies in a checkpoint's learner state (online, target, two Adam moments, policy, slack).
 _PARAM_COPIES = 6
@@ -74,10 +74,11 @@ def _machine() -> str:
     import jax
 
     device = jax.devices()[0]
-    return f"{device.platform}:{getattr(device, 'device_kind', '')}:{_cpu_model()}:jax-{jax.__version__}"
+    return f"{device.platform}:{getattr(device, 'device_kind', '')}:{cpu_model()}:jax-{jax.__version__}"
 
 
-def _cpu_model() -> str:
+def cpu_model() -> str:
+    """This machine's CPU model as /proc/cpuinfo names it (``platform.processor()`` where there is none)."""
     try:
         lines = Path("/proc/cpuinfo").read_text().splitlines()
     except OSError:
@@ -270,7 +271,7 @@ def _cached_speeds_by_shape() -> dict[str, dict[str, float]]:
     from importlib.metadata import PackageNotFoundError, version
 
     try:
-        here = f":{_cpu_model()}:jax-{version('jax')}"
+        here = f":{cpu_model()}:jax-{version('jax')}"
     except PackageNotFoundError:
         here = "\0"
     entries = []

@@ -25,7 +25,7 @@ from typing import Any
 import numpy as np
 
 from motorsynergy.errors import MotorsynergyError
-from motorsynergy.rundata import load_rollouts
+from motorsynergy.rundata import load_rollouts, require_rollout_files
 from motorsynergy.synergy.criteria import smallest_k
 from motorsynergy.synergy.decompose import spatial_synergy
 from motorsynergy.synergy.preprocess import end_align
@@ -71,10 +71,7 @@ def _basis(w: np.ndarray, mean: np.ndarray, scale: np.ndarray) -> dict[str, Any]
 
 
 def _rollouts_path(run: Path, epoch: int | None) -> Path:
-    files = sorted((int(p.stem), p) for p in (run / "rollouts").glob("*.npz") if p.stem.isdigit())
-    if not files:
-        raise MotorsynergyError("no rollout files (rollouts/<epoch>.npz)", where=str(run),
-                                fix="collect the run's checkpoints first (`motorsynergy collect RUN`)")
+    files = require_rollout_files(run)
     if epoch is None:
         return files[-1][1]
     chosen = dict(files).get(epoch)

@@ -22,7 +22,7 @@ from typing import Any, Literal
 import numpy as np
 
 from motorsynergy.errors import MotorsynergyError
-from motorsynergy.rundata import Rollouts, load_rollouts, read_run_json, rollout_files
+from motorsynergy.rundata import Rollouts, load_rollouts, read_run_json, require_rollout_files
 from motorsynergy.synergy.checkpoint_analysis import CheckpointSynergy, analyze_checkpoint
 from motorsynergy.synergy.checkpoints import (
     checkpoint_row,
@@ -217,13 +217,7 @@ def _run_settings(run: Path, meta: Mapping[str, Any], settings: AnalysisSettings
 def _analyse_checkpoints(run: Path, settings: AnalysisSettings, initial_length: int | None
                          ) -> tuple[list[tuple[CheckpointSynergy, dict[str, float]]], list[dict[str, float]]]:
     """Every checkpoint's analysis and indices, and its motion statistics, from the last to the first."""
-    files = rollout_files(run)
-    if not files:
-        raise MotorsynergyError(
-            "no rollout files (rollouts/<epoch>.npz)",
-            where=str(run),
-            fix="collect rollouts first (or import legacy data with `motorsynergy import-legacy`)",
-        )
+    files = require_rollout_files(run)
     results: list[tuple[CheckpointSynergy, dict[str, float]]] = []
     motion: list[dict[str, float]] = []
     carried = initial_length

@@ -25,7 +25,7 @@ from typing import Any
 import numpy as np
 
 from motorsynergy.errors import MotorsynergyError
-from motorsynergy.rundata import load_rollouts, rollout_files
+from motorsynergy.rundata import load_rollouts, require_rollout_files
 from motorsynergy.synergy.criteria import smallest_k
 from motorsynergy.synergy.decompose import Method, spatial_synergy
 from motorsynergy.synergy.preprocess import check_episodes, end_align
@@ -103,13 +103,7 @@ def run_synergy_sets(
     (positive minus negative part), so that PCA and NMF sets of one body remain comparable.
     """
     run = Path(run_dir)
-    files = rollout_files(run)
-    if not files:
-        raise MotorsynergyError(
-            "no rollout files (rollouts/<epoch>.npz)",
-            where=str(run),
-            fix="collect rollouts first (`motorsynergy collect RUN`)",
-        )
+    files = require_rollout_files(run)
     if method == "nmf" and k is None:
         raise MotorsynergyError("NMF similarity needs the number of synergies", where="--k", fix="pass --k K")
     options = dict(nmf_options or {})

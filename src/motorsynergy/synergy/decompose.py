@@ -54,6 +54,15 @@ __all__ = [
 ]
 
 
+def components_asked(n_components: int | None, cap: int, what: str, why: str, where: str) -> int:
+    """K, the components to fit: ``cap`` by default, else ``n_components``, refused outside 1..cap."""
+    k = cap if n_components is None else int(n_components)
+    if not 1 <= k <= cap:
+        raise MotorsynergyError(f"{k} {what} asked for, but {why}", where=where,
+                                fix=f"use n_components in 1..{cap}")
+    return k
+
+
 def spatiotemporal_synergy(
     x: np.ndarray, n_components: int | None = None, *, where: str = "data"
 ) -> SynergyDecomposition:
@@ -181,13 +190,7 @@ def spatial_synergy(
             "split applies to NMF only", where=where, fix="pass method='nmf', or drop split (--split-signs)"
         )
     n, t, d = arr.shape
-    k_max = d if n_components is None else int(n_components)
-    if not 1 <= k_max <= d:
-        raise MotorsynergyError(
-            f"{k_max} spatial components asked for, but the data has {d} joints",
-            where=where,
-            fix=f"use n_components in 1..{d}",
-        )
+    k_max = components_asked(n_components, d, "spatial components", f"the data has {d} joints", where)
     pooled = arr.reshape(n * t, d)
     pooled = pooled - np.full(n * t, 1.0 / (n * t)) @ pooled  # per-joint mean (BLAS: faster than .mean(0))
     eigvals, eigvecs = np.linalg.eigh(pooled.T @ pooled)  # ascending
@@ -219,11 +222,7 @@ def _spatial_nmf(
     """Spatial NMF synergies: one fit per k of the pooled (N*T, D) samples, uncentred."""
     data = split_signs(arr) if split else arr
     n, t, d = data.shape
-    k_max = d if n_components is None else int(n_components)
-    if not 1 <= k_max <= d:
-        raise MotorsynergyError(
-            f"{k_max} NMF synergies asked for, but the data has {d} channels", where=where, fix=f"use 1..{d}"
-        )
+    k_max = components_asked(n_components, d, "NMF synergies", f"the data has {d} channels", where)
     pooled = data.reshape(n * t, d)
     fits = tuple(
         nmf(pooled, k, restarts=restarts, seed=seed, tol=tol, max_iter=max_iter, where=where)
@@ -273,13 +272,8 @@ def temporal_synergy(
     arr = check_episodes(x, where=where)
     n, t, d = arr.shape
     k_cap = min(n * d, t)
-    k_max = k_cap if n_components is None else int(n_components)
-    if not 1 <= k_max <= k_cap:
-        raise MotorsynergyError(
-            f"{k_max} temporal components asked for, but at most min(episodes x joints, steps) = {k_cap} exist",
-            where=where,
-            fix=f"use n_components in 1..{k_cap}",
-        )
+    k_max = components_asked(n_components, k_cap, "temporal components",
+                             f"at most min(episodes x joints, steps) = {k_cap} exist", where)
     centred = arr - np.full((1, t), 1.0 / t) @ arr
     rows = centred.transpose(0, 2, 1).reshape(n * d, t)
     u, s, vt = svd_wide(rows)
