@@ -312,6 +312,9 @@ def test_overview_never_says_nothing_is_left_while_jobs_run(tmp_path):
         view.job_started(job)
         view.started[job.label] -= 10_000
     assert view.eta() == 1.0 and "about 0 s left" not in view.header()
+    for job in jobs:  # all ended: the header says so, with no time left at all
+        view.job_finished(JobResult(job, 0, 400.0, tmp_path / "x.log"))
+    assert view.header().endswith("4/4 done, 0 running, 0 queued, 0 failed")
 
 
 def test_workers_end_with_a_killed_reproduce(tmp_path):

@@ -114,7 +114,7 @@ class Overview:
         failed = len(self.finished) - done
         running = len(self.started) - len(self.finished)
         queued = len(self.jobs) - len(self.started)
-        eta = self.eta()
+        eta = self.eta() if running or queued else None  # nothing left to estimate once all have ended
         left = f" — about {format_seconds(eta)} left" if eta is not None else ""
         return (f"[reproduce] {self.title}: {done}/{len(self.jobs)} done, {running} running, {queued} queued, "
                 f"{failed} failed{left}")
