@@ -251,12 +251,15 @@ def _here_suffix() -> str:
 
 
 def test_the_coordinator_starts_no_jax_backend():
-    """Reading and costing a plan must not start JAX's backend: on a GPU it would take device memory."""
+    """Reading and costing a plan, and --jobs auto's cache lookup, must not start JAX's backend in the
+    coordinator: on a GPU it would take most of the device's memory for the whole plan."""
     code = ("from motorsynergy.experiments.plan_file import load_plan\n"
             "from motorsynergy.experiments.cost import longest_first\n"
             "from motorsynergy.experiments.reproduce import check_plan_jobs\n"
             "jobs = load_plan('paper1').jobs('quick', 'results')\n"
             "check_plan_jobs(jobs); longest_first(jobs)\n"
+            "from motorsynergy.experiments.concurrency import choose_jobs\n"
+            "choose_jobs(load_plan('paper1'), 'quick', measure=False)  # --jobs auto's cache key\n"
             "from jax._src import xla_bridge\n"
             "print(sorted(xla_bridge._backends))\n")
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
