@@ -266,6 +266,34 @@ def test_the_coordinator_starts_no_jax_backend():
     assert out.stdout.strip().splitlines()[-1] == "[]"
 
 
+def test_every_local_worker_gets_its_share_of_a_gpus_memory(tmp_path, monkeypatch):
+    """Vmapped or not, N workers on one GPU may each take 0.9 / N of its memory (JAX's default, 75 %
+    each, would fail the second); the variable is harmless on a CPU."""
+    from motorsynergy.experiments.executors import local
+
+    seen = []
+
+    class Finished:
+        returncode = 0
+
+        def __init__(self, argv, **kwargs):
+            seen.append(kwargs["env"])
+
+        def poll(self):
+            return 0
+
+    import types
+
+    monkeypatch.setattr(local, "subprocess", types.SimpleNamespace(Popen=Finished, STDOUT=subprocess.STDOUT,
+                                                                  TimeoutExpired=subprocess.TimeoutExpired))
+    plan = load_plan(_plan(tmp_path, GOOD.replace("epochs = 2", "epochs = 2\nseeds = [1, 2]")))
+    jobs = plan.jobs("tiny", tmp_path)
+    view = Overview("mine", jobs, 2, io.StringIO(), every=1e9, tty=False)
+    results = local.run_local(plan, jobs, tmp_path, tmp_path / "mine-tiny", 2, view, poll=0.0)
+    assert len(results) == 2 and len(seen) == 2
+    assert all(env["XLA_PYTHON_CLIENT_MEM_FRACTION"] == "0.45" for env in seen)
+
+
 def test_overview_counts_and_estimates(tmp_path):
     import io
 

@@ -199,7 +199,8 @@ def with_parent_death_signal(argv: Sequence[str], signum: int) -> list[str]:
 
 def worker_env(gpu_processes: int = 0) -> dict[str, str]:
     """The environment of a job process: single-threaded XLA and BLAS on the CPU; with ``gpu_processes``
-    sharing one GPU, each may take ``0.9 / gpu_processes`` of its memory (JAX would take 75 % each)."""
+    sharing one GPU, each may take ``0.9 / gpu_processes`` of its memory (JAX would take 75 % each;
+    only GPU and TPU clients read the variable, so it is set whatever the backend)."""
     from motorsynergy.rollouts.dispatch import XLA_SINGLE_THREAD
 
     env = dict(os.environ)

@@ -62,7 +62,8 @@ def run_local(plan: Plan, jobs: Sequence[Job], results: str | Path, experiment: 
     queue = list(jobs)
     running: dict[str, tuple[Job, subprocess.Popen[bytes], float, Path, Path, Any]] = {}
     out: list[JobResult] = []
-    env = worker_env(gpu_processes=n_jobs if any(job.vmapped for job in jobs) else 0)
+    # on a GPU every worker would take 75 % of its memory, vmapped or not; a CPU ignores the fraction
+    env = worker_env(gpu_processes=n_jobs)
     try:
         while queue or running:
             while queue and len(running) < n_jobs:
