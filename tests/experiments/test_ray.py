@@ -303,6 +303,16 @@ def test_a_node_that_does_not_see_the_results_folder_says_so(tmp_path):
     assert "plan file" in ray_executor.run_task(spec)["error"]
 
 
+def test_a_task_does_not_preallocate_a_shared_gpu(tmp_path):
+    """Tasks share a node's GPU without knowing how many run: no 75 % preallocation each."""
+    (tmp_path / "jobs").mkdir()
+    code = "import os; print('prealloc', os.environ.get('XLA_PYTHON_CLIENT_PREALLOCATE'))"
+    spec = {"label": "A seed 1", "argv": ["python", "-c", code], "log": str(tmp_path / "jobs" / "a.log"),
+            "status": str(tmp_path / "jobs" / "a.json"), "plan_file": None}
+    assert ray_executor.run_task(spec)["returncode"] == 0
+    assert "prealloc false" in (tmp_path / "jobs" / "a.log").read_text()
+
+
 def test_task_specs_are_portable(tmp_path, monkeypatch):
     """Absolute paths (a node has another working folder); a shipped plan goes by name."""
     write_plan(tmp_path, [("A", "HalfCheetah-Energy0-v0", "sac")])

@@ -141,8 +141,11 @@ def run_task(spec: Mapping[str, Any]) -> dict[str, Any]:
     with open(log, "ab") as handle:
         handle.write(f"{_ATTEMPT}{attempt} on {host} at {time.strftime('%Y-%m-%d %H:%M:%S')}\n".encode())
         handle.flush()
+        # several tasks share a node's GPU and none knows how many: each allocates what it uses
+        # instead of JAX's 75 % up front (a CPU ignores the variable)
+        env = {**worker_env(), "XLA_PYTHON_CLIENT_PREALLOCATE": "false"}
         process = subprocess.Popen(with_parent_death_signal(argv, signal.SIGKILL), stdout=handle,
-                                   stderr=subprocess.STDOUT, env=worker_env())
+                                   stderr=subprocess.STDOUT, env=env)
         try:
             while process.poll() is None:
                 time.sleep(0.5)
