@@ -98,8 +98,10 @@ def main() -> int:
     p.add_argument("--seeds", type=int, nargs="+", default=[1, 8, 32])
     p.add_argument("--steps", type=int, default=500)
     p.add_argument("--out", default=str(ROOT / "benchmarks" / "out" / "gpu.json"))
+    p.add_argument("--allow-cpu", action="store_true",
+                   help="run on the CPU too: checks that the script works, measures nothing about a GPU")
     args = p.parse_args()
-    if jax.default_backend() == "cpu":
+    if jax.default_backend() == "cpu" and not args.allow_cpu:
         print("gpu_check: no GPU (JAX's default backend is the CPU): nothing measured; install the CUDA "
               "plugin with pip install -e '.[cuda]' on a machine with an NVIDIA GPU")
         return 2
