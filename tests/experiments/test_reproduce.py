@@ -20,6 +20,7 @@ from motorsynergy.errors import MotorsynergyError
 from motorsynergy.experiments.cost import JobCost, _shape, job_cost, longest_first, plan_costs
 from motorsynergy.experiments.plan import SHIPPED_PLANS
 from motorsynergy.experiments.plan_file import load_plan
+from motorsynergy.experiments.progress import format_seconds
 from motorsynergy.experiments.reproduce import JobResult, Overview, reproduce, select_jobs
 
 ROOT = Path(__file__).resolve().parents[2]
@@ -217,6 +218,23 @@ def test_plan_costs_use_the_cache_without_measuring(tmp_path, monkeypatch):
                           "XDG_CACHE_HOME": str(tmp_path / "cache")}, check=True).stdout
     assert "7 runs, 21 jobs, 630,000 training env steps" in out and "no measured speed" in out
     assert "CPU: unknown" in out and "0.00 h" not in out  # no sum over the measured part posing as the cost
+
+
+def test_plan_prints_a_small_plans_time_in_minutes_and_seconds(tmp_path):
+    """A smoke plan of about a minute reads "44 s of jobs", not "0.01 h" (nor "0.00 h" per seed)."""
+    from motorsynergy.experiments.cost import SPEED_MODEL, speed_key
+
+    jobs = load_plan("paper1").jobs("smoke", "results")
+    speed = {"train": 200.0, "eval": 2000.0, "rollout": 5000.0, "startup": 5.0, "model": SPEED_MODEL}
+    cache = {speed_key(job): speed for job in jobs}
+    (tmp_path / "motorsynergy").mkdir()
+    (tmp_path / "motorsynergy" / "speeds.json").write_text(json.dumps(cache))
+    out = subprocess.run([sys.executable, "-m", "motorsynergy", "plan", "paper1", "--scale", "smoke",
+                          "--jobs", "2", "--no-measure"], capture_output=True, text=True, check=True,
+                         env={**os.environ, "XDG_CACHE_HOME": str(tmp_path)}).stdout
+    per_seed = [job_cost(job, speed).seconds for job in jobs]
+    assert "time/seed" in out and " h " not in out.split("claims:")[0]
+    assert f"about {format_seconds(sum(per_seed) / 2)} of jobs on this machine" in out
 
 
 def test_longest_jobs_start_first_by_the_cached_speeds(tmp_path, monkeypatch):

@@ -21,8 +21,11 @@ def _gb(n: float) -> str:
     return f"{n / 1e9:.2f} GB" if n >= 1e8 else f"{n / 1e6:.0f} MB"
 
 
-def _hours(seconds: float | None) -> str:
-    return "not measured" if seconds is None else f"{seconds / 3600:.2f} h"
+def _duration(seconds: float | None) -> str:
+    """``42 s``, ``3 min 05 s``, ``190 h 12 min``: a small plan's minutes are not ``0.00 h``."""
+    from motorsynergy.experiments.progress import format_seconds
+
+    return "not measured" if seconds is None else format_seconds(seconds)
 
 
 def _handler(args: argparse.Namespace) -> int:
@@ -66,12 +69,12 @@ def _handler(args: argparse.Namespace) -> int:
             by_run.setdefault(cost.job.run, []).append(cost)
         width = max(len(r) for r in by_run)
         print(f"  {'run':<{width}}  {'env id':<32} {'algo':<5} {'seeds':<10} {'steps/seed':>10} "
-              f"{'ckpts':>5} {'hours/seed':>12} {'disk':>9}")
+              f"{'ckpts':>5} {'time/seed':>12} {'disk':>9}")
         for run, items in by_run.items():
             first = items[0]
             seeds = ",".join(str(c.job.seed) for c in items)
             print(f"  {run:<{width}}  {first.job.config.env_id:<32} {first.job.config.algo:<5} {seeds:<10} "
-                  f"{first.env_steps:>10,} {first.checkpoints:>5} {_hours(first.seconds):>12} "
+                  f"{first.env_steps:>10,} {first.checkpoints:>5} {_duration(first.seconds):>12} "
                   f"{_gb(sum(c.disk_bytes for c in items)):>9}")
         steps = sum(c.env_steps for c in costs)
         known = [c.seconds for c in costs if c.seconds is not None]
@@ -86,10 +89,11 @@ def _handler(args: argparse.Namespace) -> int:
             how = (f"measured {speedup:.2f}x one job" if speedup is not None
                    else "one single-threaded process per job")
             print(f"  CPU: {core_hours:.2f} core-hours; with --jobs {jobs}: about "
-                  f"{core_hours / parallel:.2f} h wall on this machine ({how})")
+                  f"{_duration(sum(known) / parallel)} of jobs on this machine ({how}), then the summary, "
+                  "report, figures and claims")
         if args.gpu_speed:
-            gpu_hours = sum(items[0].env_steps for items in by_run.values()) / args.gpu_speed / 3600
-            gpu = f"about {gpu_hours:.2f} h at {args.gpu_speed:g} steps/s per vmapped process, runs in turn"
+            gpu_seconds = sum(items[0].env_steps for items in by_run.values()) / args.gpu_speed
+            gpu = f"about {_duration(gpu_seconds)} at {args.gpu_speed:g} steps/s per vmapped process, runs in turn"
         else:
             gpu = "no GPU speed measured here (pass --gpu-speed; docs/benchmarks.md)"
         print(f"  GPU, the seeds of each run vmapped in one process ({len(by_run)} processes): {gpu}")
