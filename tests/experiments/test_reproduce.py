@@ -207,6 +207,16 @@ def test_job_cost_follows_its_formulas(tmp_path):
     # start-up, and evaluation (one episode per policy call) apart from collection (ten per call)
     cost = job_cost(job, {"train": 100.0, "rollout": 1000.0, "eval": 500.0, "startup": 7.0})
     assert cost.seconds == pytest.approx(7.0 + 2000 / 100 + 2 * 3 * 1000 / 500 + 2 * 10 * 1000 / 1000)
+    # and the job process's own start (imports, JAX's backend), measured apart
+    cost = job_cost(job, {"train": 100.0, "rollout": 1000.0, "eval": 500.0, "startup": 7.0, "process": 3.0})
+    assert cost.seconds == pytest.approx(3.0 + 7.0 + 2000 / 100 + 2 * 3 * 1000 / 500 + 2 * 10 * 1000 / 1000)
+
+
+def test_a_job_process_start_is_measured_in_a_fresh_python():
+    from motorsynergy.experiments.cost import _process_start
+
+    seconds = _process_start()
+    assert 0.3 < seconds < 120  # a real child's CPU time: the imports of JAX, MuJoCo and the package
 
 
 def test_plan_costs_use_the_cache_without_measuring(tmp_path, monkeypatch):
@@ -235,6 +245,35 @@ def test_plan_prints_a_small_plans_time_in_minutes_and_seconds(tmp_path):
     per_seed = [job_cost(job, speed).seconds for job in jobs]
     assert "time/seed" in out and " h " not in out.split("claims:")[0]
     assert f"about {format_seconds(sum(per_seed) / 2)} of jobs on this machine" in out
+
+
+def test_finished_jobs_calibrate_the_next_estimate_for_the_same_measurement_and_job_count(tmp_path, monkeypatch):
+    from motorsynergy.experiments.cost import SPEED_MODEL, observed_ratio, record_observed, speed_key
+
+    monkeypatch.setenv("XDG_CACHE_HOME", str(tmp_path))
+    jobs = load_plan("paper1").jobs("quick", "results")
+    speed = {"train": 400.0, "eval": 2000.0, "rollout": 5000.0, "startup": 5.0, "model": SPEED_MODEL,
+             "measured": 1234.0}
+    (tmp_path / "motorsynergy").mkdir()
+    (tmp_path / "motorsynergy" / "speeds.json").write_text(json.dumps({speed_key(j): speed for j in jobs}))
+    raw = {j.label: job_cost(j, speed).seconds for j in jobs}
+    hc = [j for j in jobs if j.run == "HC"]
+    # the HC jobs took 1.5 x their estimate, 2 side by side; one 10 s job (start-up noise) is left out
+    ratios = record_observed([(j, 1.5 * raw[j.label]) for j in hc] + [(jobs[-1], 10.0)], workers=2)
+    assert list(ratios.values()) == [pytest.approx(1.5)]
+    cached = json.loads((tmp_path / "motorsynergy" / "speeds.json").read_text())[speed_key(hc[0])]
+    assert cached["observed"]["jobs"] == 3 and observed_ratio(cached, 2) == pytest.approx(1.5)
+    scaled = job_cost(hc[0], cached, workers=2)
+    assert scaled.seconds == pytest.approx(1.5 * raw[hc[0].label]) and scaled.scaled_by == pytest.approx(1.5)
+    assert job_cost(hc[0], cached, workers=1).seconds == pytest.approx(raw[hc[0].label])  # another count
+    remeasured = {**cached, "measured": 9999.0}  # a new measurement starts afresh
+    assert observed_ratio(remeasured, 2) is None
+    costs = plan_costs(load_plan("paper1"), "quick", measure=False, workers=2)
+    assert {c.job.run for c in costs if c.scaled_by} == {"HC", "HCheavy"}  # HCheavy shares HC's shape
+    out = subprocess.run([sys.executable, "-m", "motorsynergy", "plan", "paper1", "--scale", "quick",
+                          "--jobs", "2", "--no-measure"], capture_output=True, text=True, check=True,
+                         env={**os.environ, "XDG_CACHE_HOME": str(tmp_path)}).stdout
+    assert "scaled by 1.50: what the last reproduce's jobs" in out
 
 
 def test_longest_jobs_start_first_by_the_cached_speeds(tmp_path, monkeypatch):

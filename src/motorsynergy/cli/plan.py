@@ -50,7 +50,6 @@ def _handler(args: argparse.Namespace) -> int:
             print(f"  (measuring the speed of {job.config.env_id} {job.config.algo} on this machine ...)",  # type: ignore[attr-defined]
                   flush=True)
 
-        costs = plan_costs(plan, scale, args.results, measure=not args.no_measure, on_measure=measuring)
         jobs, speedup = args.jobs, None
         if jobs == "auto":
             from motorsynergy.experiments.concurrency import choose_jobs, describe
@@ -64,6 +63,8 @@ def _handler(args: argparse.Namespace) -> int:
             print(f"  {describe(jobs, entry)}")
             if entry is not None:  # N jobs are not always N times as fast: use the measured aggregate
                 speedup = float(entry["rates"][str(jobs)]) / float(entry["rates"]["1"])
+        costs = plan_costs(plan, scale, args.results, measure=not args.no_measure, on_measure=measuring,
+                           workers=int(jobs))
         by_run: dict[str, list] = {}
         for cost in costs:
             by_run.setdefault(cost.job.run, []).append(cost)
@@ -85,9 +86,14 @@ def _handler(args: argparse.Namespace) -> int:
             print(f"  CPU: unknown: {len(costs) - len(known)} of {len(costs)} job(s) have no measured speed "
                   "(run without --no-measure)")
         else:
-            parallel = speedup if speedup is not None else jobs
-            how = (f"measured {speedup:.2f}x one job" if speedup is not None
+            scaled = sorted({round(c.scaled_by, 2) for c in costs if c.scaled_by is not None})
+            # a recorded ratio already holds the contention of that many jobs side by side
+            parallel = speedup if speedup is not None and not scaled else jobs
+            how = (f"measured {speedup:.2f}x one job" if speedup is not None and not scaled
                    else "one single-threaded process per job")
+            if scaled:
+                how += (f"; scaled by {', '.join(f'{r:.2f}' for r in scaled)}: what the last reproduce's jobs "
+                        f"of the same shape took, {jobs} side by side, against this measurement")
             print(f"  CPU: {core_hours:.2f} core-hours; with --jobs {jobs}: about "
                   f"{_duration(sum(known) / parallel)} of jobs on this machine ({how}), then the summary, "
                   "report, figures and claims")

@@ -7,12 +7,13 @@ single-threaded process, after the JIT compile), and the result is cached in
 backend and versions, so ``plan`` is instant the second time. ``--no-measure`` uses the cache only,
 and says which runs have no measurement.
 
-Time of one job (one seed), with ``t_start`` the measured start-up (building the envs and the learner,
+Time of one job (one seed), with ``t_process`` the start of its process (the imports and JAX's backend,
+measured in a fresh Python), ``t_start`` the measured start-up (building the envs and the learner,
 compiling the learning call), ``r_train`` the training env-steps/s, ``r_eval`` the evaluation env-steps/s
 (one episode per policy call) and ``r_collect`` the collection env-steps/s (``collect.n_episodes``
 episodes per policy call)::
 
-    t = t_start + epochs * epoch_length / r_train + epochs * eval_episodes * epoch_length / r_eval
+    t = t_process + t_start + epochs * epoch_length / r_train + epochs * eval_episodes * epoch_length / r_eval
         + collected checkpoints * n_episodes * n_steps / r_collect
 
 All are measured as **CPU time** of one single-threaded process, not wall time: a job of ``reproduce``
@@ -22,6 +23,11 @@ rollout length: an upper bound for tasks that can terminate early. On a CPU the 
 (``--jobs N``): wall time ≈ the job-hours / N. On a GPU the seeds of one run train together in one
 vmapped process (``motorsynergy train --seeds ...``): wall time ≈ one seed's time per run, if the
 accelerator's vmapped speed has been measured (cached under the GPU's name), else unknown.
+
+One short measurement is at the mercy of a shared machine's drift (two processes started one after the
+other trained at 290 and 400 env-steps/s on the project's VM), so ``reproduce`` records, per shape, what
+its finished jobs really took over this estimate with N jobs side by side (:func:`record_observed`), and
+later estimates for N workers are multiplied by that ratio (:func:`observed_ratio`; ``JobCost.scaled_by``).
 
 Disk of one job ≈ the checkpoints' learner states (parameters, target networks and Adam moments:
 about 6 copies of the parameters, float32) + one replay buffer (exact resume keeps the newest
@@ -46,7 +52,7 @@ from typing import Any
 from motorsynergy.experiments.plan import Job, Plan
 
 __all__ = ["JobCost", "cache_path", "cached_estimates", "cpu_model", "job_cost", "longest_first", "measure_speed",
-           "plan_costs", "speed_key"]
+           "observed_ratio", "plan_costs", "record_observed", "speed_key"]
 
 #: Parameter copies in a checkpoint's learner state (online, target, two Adam moments, policy, slack).
 _PARAM_COPIES = 6
@@ -63,6 +69,9 @@ class JobCost:
     seconds: float | None
     """Estimated seconds on one core; None when this machine has no measured speed for the job's shape."""
     disk_bytes: int
+    scaled_by: float | None = None
+    """The ratio ``seconds`` was multiplied by: what earlier jobs of this shape really took over this
+    measurement's estimate, with as many jobs side by side (:func:`record_observed`); None if none."""
 
 
 def cache_path() -> Path:
@@ -152,8 +161,31 @@ def _write_cache(cache: dict[str, Any]) -> None:
     atomic_write_text(path, json.dumps(cache, indent=1, sort_keys=True) + "\n")
 
 
-#: Version of the measured quantities; a cached entry of another version is measured again.
-SPEED_MODEL = 2
+#: Version of the measured quantities; a cached entry of another version is measured again
+#: (3: ``process``, a job process's own start-up, is measured apart).
+SPEED_MODEL = 3
+
+#: What a job's process imports before its pipeline starts (measured by :func:`_process_start`).
+_WORKER_IMPORTS = ("import jax, motorsynergy.experiments.pipeline, motorsynergy.rl.sac.algorithm, "
+                   "motorsynergy.rl.td3.algorithm; jax.devices()")
+
+
+def _process_start() -> float:
+    """CPU seconds of a fresh Python that imports what a job's worker imports and starts JAX's backend.
+
+    The in-process start-up of :func:`measure_speed` begins after the imports, which a job's own
+    process pays again (3-4 s here: a twentieth of a quick job, a third of a smoke one).
+    """
+    import subprocess
+    import sys
+
+    from motorsynergy.experiments.jobs import worker_env
+
+    before = os.times()
+    subprocess.run([sys.executable, "-c", _WORKER_IMPORTS], check=False, capture_output=True,
+                   env={**worker_env(), "XLA_PYTHON_CLIENT_PREALLOCATE": "false"}, timeout=300)
+    after = os.times()
+    return (after.children_user + after.children_system) - (before.children_user + before.children_system)
 
 
 def _rollout_rate(trainer: Any, n_envs: int, steps: int) -> float:
@@ -199,11 +231,13 @@ def measure_speed(job: Job, steps: int = 300) -> dict[str, float]:
         eval_rate = _rollout_rate(trainer, 1, steps // 3)
         collect_rate = _rollout_rate(trainer, int(job.config.collect.n_episodes), steps // 3)
     return {"train": float(train_rate), "eval": float(eval_rate), "rollout": float(collect_rate),
-            "startup": float(startup), "model": SPEED_MODEL, "measured": time.time()}
+            "startup": float(startup), "process": float(_process_start()), "model": SPEED_MODEL,
+            "measured": time.time()}
 
 
-def job_cost(job: Job, speed: dict[str, float] | None) -> JobCost:
-    """Steps, time and disk of one job (see the module docstring for the formulas)."""
+def job_cost(job: Job, speed: dict[str, Any] | None, workers: int | None = None) -> JobCost:
+    """Steps, time and disk of one job (see the module docstring for the formulas); with ``workers``,
+    the time is scaled by what earlier jobs took with that many side by side (:func:`observed_ratio`)."""
     train, collect = job.config.train, job.config.collect
     epochs, length = int(train.epochs), int(train.epoch_length)
     every, collect_every = int(train.checkpoint_every), int(job.config.collect_every)
@@ -215,7 +249,7 @@ def job_cost(job: Job, speed: dict[str, float] | None) -> JobCost:
     seconds = None
     if speed:
         eval_steps = epochs * int(train.eval_episodes) * length
-        seconds = (speed.get("startup", 0.0) + env_steps / speed["train"]
+        seconds = (speed.get("process", 0.0) + speed.get("startup", 0.0) + env_steps / speed["train"]
                    + eval_steps / speed.get("eval", speed["rollout"])
                    + (rollout_steps - eval_steps) / speed["rollout"])
     obs, act = _dims(job)
@@ -224,7 +258,53 @@ def job_cost(job: Job, speed: dict[str, float] | None) -> JobCost:
     disk = (checkpoints * _PARAM_COPIES * params * 4
             + min(env_steps, int(train.buffer_size)) * (2 * obs + act + 3) * 4
             + collected * collect.n_episodes * collect.n_steps * (2 * obs + 2 * act + 14) * 4)
-    return JobCost(job, env_steps, rollout_steps, checkpoints, seconds, int(disk))
+    ratio = observed_ratio(speed, workers) if seconds is not None and workers is not None else None
+    if ratio is not None:
+        seconds *= ratio
+    return JobCost(job, env_steps, rollout_steps, checkpoints, seconds, int(disk), ratio)
+
+
+def observed_ratio(speed: dict[str, Any] | None, workers: int) -> float | None:
+    """Measured over estimated seconds of the jobs of this shape a ``reproduce`` with ``workers`` jobs
+    side by side recorded, if recorded against this very speed measurement (a new one starts afresh)."""
+    observed = (speed or {}).get("observed")
+    if not isinstance(observed, dict) or observed.get("for") != (speed or {}).get("measured"):
+        return None
+    if observed.get("workers") != int(workers) or not observed.get("ratio"):
+        return None
+    return float(observed["ratio"])
+
+
+def record_observed(results: Sequence[tuple[Job, float]], workers: int) -> dict[str, float]:
+    """Cache, per learner shape, the finished jobs' measured seconds over their estimate.
+
+    ``results`` are (job, wall seconds of its process) of jobs that ran to the end, ``workers`` at a
+    time. Jobs under 30 s (start-up noise) and vmapped ones (several seeds a process) are left out.
+    The ratio folds in what one short measurement cannot see: this machine's drift between processes
+    (up to 1.4x between two processes here), contention between the jobs and their evaluations. Returns
+    the ratios by shape; nothing is written when no shape has a measurement.
+    """
+    cache = _read_cache()
+    sums: dict[str, list[float]] = {}
+    for job, seconds in results:
+        key = speed_key(job)
+        speed = cache.get(key)
+        if job.vmapped or seconds < 30 or not isinstance(speed, dict) or "train" not in speed:
+            continue
+        estimate = job_cost(job, speed).seconds
+        if estimate:
+            total = sums.setdefault(key, [0.0, 0.0, 0])
+            total[0] += seconds
+            total[1] += estimate
+            total[2] += 1
+    ratios = {}
+    for key, (measured, estimated, n) in sums.items():
+        ratios[key] = measured / estimated
+        cache[key]["observed"] = {"ratio": ratios[key], "jobs": int(n), "workers": int(workers),
+                                  "for": cache[key].get("measured"), "recorded": time.time()}
+    if ratios:
+        _write_cache(cache)
+    return ratios
 
 
 def _mlp_params(widths: Sequence[int]) -> int:
@@ -232,8 +312,9 @@ def _mlp_params(widths: Sequence[int]) -> int:
 
 
 def plan_costs(plan: Plan, scale: str, results: str | Path = "results", *, measure: bool = True,
-               on_measure: Any = None) -> list[JobCost]:
-    """The cost of every job of ``plan`` at ``scale``; measures each new learner shape once if ``measure``."""
+               on_measure: Any = None, workers: int | None = None) -> list[JobCost]:
+    """The cost of every job of ``plan`` at ``scale``; measures each new learner shape once if ``measure``;
+    with ``workers``, scaled by what earlier jobs took that many at a time (:func:`observed_ratio`)."""
     jobs = plan.jobs(scale, results)
     cache = _read_cache()
     changed = False
@@ -251,10 +332,10 @@ def plan_costs(plan: Plan, scale: str, results: str | Path = "results", *, measu
         speeds[key] = cache.get(key)  # with --no-measure an older measurement (no start-up) still counts
     if changed:
         _write_cache(cache)
-    return [job_cost(job, speeds[speed_key(job)]) for job in jobs]
+    return [job_cost(job, speeds[speed_key(job)], workers) for job in jobs]
 
 
-def cached_estimates(jobs: Sequence[Job]) -> dict[str, float]:
+def cached_estimates(jobs: Sequence[Job], workers: int | None = None) -> dict[str, float]:
     """Each job's estimated seconds on one core (:func:`job_cost`) from the cached speeds alone, by label.
 
     Nothing is measured, and JAX's backend is not started (the coordinator of ``reproduce`` must not
@@ -262,7 +343,7 @@ def cached_estimates(jobs: Sequence[Job]) -> dict[str, float]:
     there is one, else any cached one. Jobs whose shape has no cached speed are left out.
     """
     speeds = _cached_speeds_by_shape()
-    costs = (job_cost(job, speeds.get(json.dumps(_shape(job)))) for job in jobs)
+    costs = (job_cost(job, speeds.get(json.dumps(_shape(job))), workers) for job in jobs)
     return {c.job.label: c.seconds for c in costs if c.seconds is not None}
 
 

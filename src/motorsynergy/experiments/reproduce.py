@@ -27,7 +27,7 @@ from pathlib import Path
 from typing import Any, TextIO
 
 from motorsynergy.errors import MotorsynergyError
-from motorsynergy.experiments.cost import cached_estimates, longest_first
+from motorsynergy.experiments.cost import cached_estimates, longest_first, record_observed
 from motorsynergy.experiments.executors.local import run_local, stop_workers
 from motorsynergy.experiments.jobs import (
     JOB_STAGES,
@@ -162,6 +162,19 @@ def _vmapped_seeds(plan: Plan, scale: str, asked: bool | None, progress: Progres
     return False
 
 
+def _record_observed(results: Sequence[JobResult], workers: int, progress: Progress, label: str) -> None:
+    """Cache what the finished jobs took against plan's estimate, so that the next ``plan`` scales by it."""
+    done = [(r.job, r.seconds) for r in results if r.ok and not r.skipped]
+    try:
+        ratios = record_observed(done, workers)
+    except OSError:  # an unwritable cache costs the next estimate its calibration, never the results
+        return
+    if ratios:
+        text = ", ".join(f"{r:.2f}" for r in ratios.values())
+        progress.emit_line("reproduce", label, f"the jobs took {text} x plan's estimate (per learner shape, "
+                           f"{workers} side by side); plan --jobs {workers} scales its estimate by it from now on")
+
+
 # --------------------------------------------------------------------------------------------- entry
 def reproduce(
     source: str | Path,
@@ -196,7 +209,7 @@ def reproduce(
         raise MotorsynergyError(f"--jobs must be >= 1, got {jobs}", where="--jobs", fix="e.g. --jobs 2")
     out = ReproduceResult(experiment)
     with folder_lock(experiment, what=f"experiment {experiment}"):
-        estimates = cached_estimates(selected)  # plan's estimate, from the cached speeds
+        estimates = cached_estimates(selected, int(jobs))  # plan's estimate, from the cached speeds
         overview = Overview(f"{plan.name} at scale {scale!r}", selected, int(jobs), stream, tty=tty,
                             estimates=estimates)
         if runner is None:
@@ -213,6 +226,7 @@ def reproduce(
         out.results = runner(plan, longest_first(selected, estimates), results, experiment, int(jobs), overview)
         overview.close()
         progress = Progress(stream)
+        _record_observed(out.results, int(jobs), progress, plan.experiment(scale))
         for failure in out.failures:
             progress.emit_line("reproduce", "failed", f"{failure.job.label}: {failure.error or 'see the log'}"
                                f" (log {failure.log}); retry: "
