@@ -4,8 +4,9 @@ Runs ``reproduce PLAN --scale S --jobs N`` into a fresh results folder (or only 
 run left, with ``--read``) and reports, for the job phase (first job started to last job ended, from the
 jobs' status files):
 
-* **estimate**: ``plan``'s estimate from this machine's cached speeds (the ``plan`` command's own
-  number: job seconds on one core / N);
+* **estimate**: ``plan --jobs N``'s estimate from this machine's cached speeds (its own number: job
+  seconds / N, scaled by what an earlier ``reproduce``'s jobs took where it recorded that), and the
+  unscaled one from the speed measurement alone;
 * **training time**: each job's training stage, the last ``wall_time_s`` of its ``progress.csv``
   (training with its per-epoch evaluation), summed over the jobs and divided by N; the issue's target
   is wall <= 1.2 x this (start-up, compilation, collection, analysis and idle workers at the end are
@@ -58,13 +59,15 @@ def main() -> None:
     parser.add_argument("--out", type=Path)
     args = parser.parse_args()
     plan = load_plan(args.plan)
-    costs = plan_costs(plan, args.scale, args.results, measure=False)
+    # what `plan --jobs N` prints now: scaled by earlier runs' jobs where recorded, and the raw measurement
+    costs = plan_costs(plan, args.scale, args.results, measure=False, workers=args.jobs)
+    raw = plan_costs(plan, args.scale, args.results, measure=False)
     if any(c.seconds is None for c in costs):
         raise SystemExit("no cached speed for some jobs: run `motorsynergy plan` for this plan once first")
     estimate = sum(c.seconds for c in costs) / args.jobs
     out: dict = {"plan": args.plan, "scale": args.scale, "jobs": args.jobs, "date": time.strftime("%Y-%m-%d"),
                  "machine": cpu_model(), "cpus": os.cpu_count(),
-                 "estimate_s": estimate}
+                 "estimate_s": estimate, "unscaled_estimate_s": sum(c.seconds for c in raw) / args.jobs}
     if not args.read:
         wall, before = time.perf_counter(), os.times()
         subprocess.run([sys.executable, "-m", "motorsynergy", "reproduce", args.plan, "--scale", args.scale,
