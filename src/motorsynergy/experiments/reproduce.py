@@ -27,7 +27,7 @@ from pathlib import Path
 from typing import Any, TextIO
 
 from motorsynergy.errors import MotorsynergyError
-from motorsynergy.experiments.cost import cached_estimates, longest_first, record_observed
+from motorsynergy.experiments.cost import cached_estimates, longest_first, record_observed, speed_key
 from motorsynergy.experiments.executors.local import run_local, stop_workers
 from motorsynergy.experiments.jobs import (
     JOB_STAGES,
@@ -170,9 +170,14 @@ def _record_observed(results: Sequence[JobResult], workers: int, progress: Progr
     except OSError:  # an unwritable cache costs the next estimate its calibration, never the results
         return
     if ratios:
-        text = ", ".join(f"{r:.2f}" for r in ratios.values())
-        progress.emit_line("reproduce", label, f"the jobs took {text} x plan's estimate (per learner shape, "
-                           f"{workers} side by side); plan --jobs {workers} scales its estimate by it from now on")
+        runs: dict[str, list[str]] = {}
+        for job, _ in done:
+            names = runs.setdefault(speed_key(job), [])
+            if job.run not in names:
+                names.append(job.run)
+        text = ", ".join(f"{'/'.join(runs[key])} {r:.2f}" for key, r in ratios.items())
+        progress.emit_line("reproduce", label, f"the jobs took {text} x plan's estimate ({workers} side by side); "
+                           f"plan --jobs {workers} scales its estimate by it from now on")
 
 
 # --------------------------------------------------------------------------------------------- entry
