@@ -8,7 +8,8 @@ hyperparameters loads the executable compiled by an earlier one instead of compi
 executable is the same machine code, so every number is unchanged (tests/experiments/test_pinned_numbers.py
 checks that its digits stay identical). The cache lives in a fresh temporary folder per session, so a run of
 the suite never depends on a previous one; set ``JAX_COMPILATION_CACHE_DIR`` to keep one across sessions
-instead.
+instead. ``XDG_CACHE_HOME`` points at a fresh folder too, so that the suite neither reads nor writes the
+user's cached speeds (``plan``), job ratios and finish times (``reproduce``).
 """
 
 from __future__ import annotations
@@ -28,6 +29,9 @@ def pytest_configure(config) -> None:
         _SESSION_CACHE = tempfile.mkdtemp(prefix="motorsynergy-xla-cache-")
         os.environ["JAX_COMPILATION_CACHE_DIR"] = _SESSION_CACHE
     os.environ.setdefault("JAX_PERSISTENT_CACHE_MIN_COMPILE_TIME_SECS", "0")  # tiny networks compile often
+    if not os.environ.get("MOTORSYNERGY_TESTS_OWN_CACHE"):  # speeds, job ratios, finish times: not the user's
+        os.environ["XDG_CACHE_HOME"] = tempfile.mkdtemp(prefix="motorsynergy-test-cache-")
+        os.environ["MOTORSYNERGY_TESTS_OWN_CACHE"] = "1"
     import jax
 
     jax.config.update("jax_compilation_cache_dir", os.environ["JAX_COMPILATION_CACHE_DIR"])

@@ -245,6 +245,14 @@ def test_plan_prints_a_small_plans_time_in_minutes_and_seconds(tmp_path):
     per_seed = [job_cost(job, speed).seconds for job in jobs]
     assert "time/seed" in out and " h " not in out.split("claims:")[0]
     assert f"about {format_seconds(sum(per_seed) / 2)} of jobs on this machine" in out
+    assert "the last time here" not in out
+    env = {**os.environ, "XDG_CACHE_HOME": str(tmp_path)}
+    subprocess.run([sys.executable, "-c", "from motorsynergy.experiments.cost import record_finish; "
+                    "record_finish('paper1-smoke', 37.0)"], check=True, env=env)
+    argv = [sys.executable, "-m", "motorsynergy", "plan", "paper1", "--scale", "smoke", "--jobs", "2",
+            "--no-measure"]
+    out = subprocess.run(argv, capture_output=True, text=True, check=True, env=env).stdout
+    assert "then the summary, report, figures and claims (37 s the last time here)" in out
 
 
 def test_finished_jobs_calibrate_the_next_estimate_for_the_same_measurement_and_job_count(tmp_path, monkeypatch):

@@ -32,7 +32,7 @@ def _handler(args: argparse.Namespace) -> int:
     from motorsynergy.rollouts.dispatch import prefer_single_threaded_xla
 
     prefer_single_threaded_xla()  # the speed is measured as the jobs will run: single-threaded
-    from motorsynergy.experiments.cost import plan_costs
+    from motorsynergy.experiments.cost import last_finish, plan_costs
     from motorsynergy.experiments.plan_file import load_plan
 
     plan = load_plan(args.plan)
@@ -94,9 +94,11 @@ def _handler(args: argparse.Namespace) -> int:
             if scaled:
                 how += (f"; scaled by {', '.join(f'{r:.2f}' for r in scaled)}: what the last reproduce's jobs "
                         f"of the same shape took, {jobs} side by side, against this measurement")
+            finish = last_finish(plan.experiment(scale))
+            then = (f"then the summary, report, figures and claims ({_duration(finish)} the last time here)"
+                    if finish is not None else "then the summary, report, figures and claims")
             print(f"  CPU: {core_hours:.2f} core-hours; with --jobs {jobs}: about "
-                  f"{_duration(sum(known) / parallel)} of jobs on this machine ({how}), then the summary, "
-                  "report, figures and claims")
+                  f"{_duration(sum(known) / parallel)} of jobs on this machine ({how}), {then}")
         if args.gpu_speed:
             gpu_seconds = sum(items[0].env_steps for items in by_run.values()) / args.gpu_speed
             gpu = f"about {_duration(gpu_seconds)} at {args.gpu_speed:g} steps/s per vmapped process, runs in turn"

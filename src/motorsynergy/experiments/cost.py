@@ -51,8 +51,8 @@ from typing import Any
 
 from motorsynergy.experiments.plan import Job, Plan
 
-__all__ = ["JobCost", "cache_path", "cached_estimates", "cpu_model", "job_cost", "longest_first", "measure_speed",
-           "observed_ratio", "plan_costs", "record_observed", "speed_key"]
+__all__ = ["JobCost", "cache_path", "cached_estimates", "cpu_model", "job_cost", "last_finish", "longest_first",
+           "measure_speed", "observed_ratio", "plan_costs", "record_finish", "record_observed", "speed_key"]
 
 #: Parameter copies in a checkpoint's learner state (online, target, two Adam moments, policy, slack).
 _PARAM_COPIES = 6
@@ -345,6 +345,26 @@ def cached_estimates(jobs: Sequence[Job], workers: int | None = None) -> dict[st
     speeds = _cached_speeds_by_shape()
     costs = (job_cost(job, speeds.get(json.dumps(_shape(job))), workers) for job in jobs)
     return {c.job.label: c.seconds for c in costs if c.seconds is not None}
+
+
+def _finish_key(experiment: str) -> str:
+    return json.dumps(["finish", cpu_model(), experiment])
+
+
+def record_finish(experiment: str, seconds: float) -> None:
+    """Cache how long the last finish (summary, report, figures, claims) of ``experiment`` took here."""
+    try:
+        cache = _read_cache()
+        cache[_finish_key(experiment)] = {"seconds": float(seconds), "recorded": time.time()}
+        _write_cache(cache)
+    except OSError:  # an unwritable cache costs the next plan this line, never the results
+        pass
+
+
+def last_finish(experiment: str) -> float | None:
+    """Seconds the last finish of ``experiment`` took on this CPU model, if ``reproduce`` recorded one."""
+    entry = _read_cache().get(_finish_key(experiment))
+    return float(entry["seconds"]) if isinstance(entry, dict) and "seconds" in entry else None
 
 
 def longest_first(jobs: Sequence[Job], estimates: dict[str, float] | None = None) -> list[Job]:

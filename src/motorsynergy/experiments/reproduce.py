@@ -27,7 +27,13 @@ from pathlib import Path
 from typing import Any, TextIO
 
 from motorsynergy.errors import MotorsynergyError
-from motorsynergy.experiments.cost import cached_estimates, longest_first, record_observed, speed_key
+from motorsynergy.experiments.cost import (
+    cached_estimates,
+    longest_first,
+    record_finish,
+    record_observed,
+    speed_key,
+)
 from motorsynergy.experiments.executors.local import run_local, stop_workers
 from motorsynergy.experiments.jobs import (
     JOB_STAGES,
@@ -237,7 +243,9 @@ def reproduce(
                                f" (log {failure.log}); retry: "
                                f"{retry_command(str(source), failure.job, results, executor, address)}")
         if not out.failures and len(selected) == len(all_jobs):
+            finishing = time.perf_counter()
             finished = finish_plan(plan, scale, results, progress)
+            record_finish(plan.experiment(scale), time.perf_counter() - finishing)
             out.report, out.claims, out.figures = finished["report"], finished["claims"], finished["figures"]
         elif not out.failures:
             progress.emit_line("reproduce", plan.experiment(scale),
