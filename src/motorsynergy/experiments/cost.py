@@ -83,22 +83,16 @@ def cache_path() -> Path:
 def _machine() -> str:
     """``platform:device kind:CPU model:jax-version``, the machine part of a cache key.
 
-    The device is asked in a child process with preallocation off (once per process): starting
-    JAX's backend here would make ``reproduce --jobs auto``'s coordinator take most of a GPU's
-    memory for the whole plan. ``unknown:`` when the child fails.
+    The device is asked in a child process (:func:`~motorsynergy.experiments.jobs.jax_in_child`, once
+    per process): starting JAX's backend here would make ``reproduce --jobs auto``'s coordinator take
+    most of a GPU's memory for the whole plan. ``unknown:`` when the child fails.
     """
-    import subprocess
-    import sys
     from importlib.metadata import version
 
-    code = "import jax; d = jax.devices()[0]; print(d.platform + ':' + str(getattr(d, 'device_kind', '')))"
-    env = {**os.environ, "XLA_PYTHON_CLIENT_PREALLOCATE": "false"}
-    try:
-        out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120, env=env)
-        lines = out.stdout.strip().splitlines()
-        device = lines[-1].strip() if out.returncode == 0 and lines else "unknown:"
-    except (OSError, subprocess.TimeoutExpired):
-        device = "unknown:"
+    from motorsynergy.experiments.jobs import jax_in_child
+
+    device = jax_in_child("jax.devices()[0].platform + ':' + str(getattr(jax.devices()[0], 'device_kind', ''))",
+                          "unknown:")
     return f"{device}:{cpu_model()}:jax-{version('jax')}"
 
 

@@ -30,6 +30,7 @@ __all__ = [
     "accelerator_backend",
     "find_job",
     "finished_earlier",
+    "jax_in_child",
     "job_files",
     "job_fingerprint",
     "jobs_dir",
@@ -212,22 +213,28 @@ def worker_env(gpu_processes: int = 0) -> dict[str, str]:
     return env
 
 
-def accelerator_backend(timeout: float = 120.0) -> str:
-    """JAX's default backend here (``cpu``, ``gpu``, ``tpu``), asked in a child process.
+def jax_in_child(expression: str, default: str, timeout: float = 120.0) -> str:
+    """``expression`` (over ``jax``) as printed by a fresh Python, or ``default`` when that fails.
 
-    A child, so that this process (the coordinator) neither imports JAX nor takes GPU memory: the
-    check runs with preallocation off and the answer is all that comes back. ``cpu`` when JAX fails.
+    A child, so that the asking process (``reproduce``'s coordinator, ``plan``) neither starts JAX's
+    backend nor takes GPU memory: the child runs with preallocation off and only its answer comes back.
     """
     import subprocess
 
     env = {**os.environ, "XLA_PYTHON_CLIENT_PREALLOCATE": "false"}
     try:
-        out = subprocess.run([sys.executable, "-c", "import jax; print(jax.default_backend())"],
+        out = subprocess.run([sys.executable, "-c", f"import jax; print({expression})"],
                              capture_output=True, text=True, timeout=timeout, env=env)
     except (OSError, subprocess.TimeoutExpired):
-        return "cpu"
+        return default
     lines = out.stdout.strip().splitlines()
-    return lines[-1].strip() if out.returncode == 0 and lines else "cpu"
+    return lines[-1].strip() if out.returncode == 0 and lines else default
+
+
+def accelerator_backend(timeout: float = 120.0) -> str:
+    """JAX's default backend here (``cpu``, ``gpu``, ``tpu``), asked in a child (:func:`jax_in_child`);
+    ``cpu`` when JAX fails."""
+    return jax_in_child("jax.default_backend()", "cpu", timeout)
 
 
 def read_status(path: Path) -> dict[str, Any]:
