@@ -81,28 +81,29 @@ class Overview:
         estimated = sum(self.estimates[r.job.label] for r in done)
         return sum(r.seconds for r in done) / estimated if estimated > 0 else 1.0
 
-    def job_seconds(self, job: Job, rate: float | None) -> float | None:
-        """A job's expected seconds: ``plan``'s estimate x :meth:`calibration`, else its steps x ``rate``."""
+    def job_seconds(self, job: Job, rate: float | None, calibration: float) -> float | None:
+        """A job's expected seconds: ``plan``'s estimate x ``calibration`` (:meth:`calibration`), else its
+        steps x ``rate`` (:meth:`seconds_per_step`)."""
         if job.label in self.estimates:
-            return self.estimates[job.label] * self.calibration()
+            return self.estimates[job.label] * calibration
         return job.env_steps * rate if rate is not None else None
 
     def eta(self) -> float | None:
         """Seconds left: the running jobs' own estimates (else expected minus elapsed), plus the queued
         jobs' expected seconds (:meth:`job_seconds`), over the workers; ``None`` when nothing is known."""
-        rate = self.seconds_per_step()
+        rate, calibration = self.seconds_per_step(), self.calibration()  # once, not per job
         running = [j for j in self.jobs if j.label in self.started and j.label not in self.finished]
         queued = [j for j in self.jobs if j.label not in self.started]
         now = time.time()
         left = 0.0
         for job in running:  # the job's own estimate; between stages (no estimate) the expected seconds
             own = float(self.status.get(job.label, {}).get("eta") or 0.0)
-            expected = self.job_seconds(job, rate)
+            expected = self.job_seconds(job, rate, calibration)
             if own <= 0 and expected is None:
                 return None
             left += own if own > 0 else max(expected - (now - self.started[job.label]), 0.0)
         for job in queued:
-            expected = self.job_seconds(job, rate)
+            expected = self.job_seconds(job, rate, calibration)
             if expected is None:
                 return None
             left += expected
