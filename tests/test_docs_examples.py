@@ -185,3 +185,17 @@ def test_a_term_for_some_families_only_and_the_registrations_refused():
         register_kind(Kind("bad", "summary:synergy_bars", "runs", "s", "c"))
     with pytest.raises(MotorsynergyError, match="already registered"):
         register_kind(Kind("energy", "summary:synergy_bars", "groups", "s", "c"))
+
+
+def test_a_command_is_one_module_in_the_cli_package(tmp_path, monkeypatch, capsys):
+    import motorsynergy.cli as cli
+
+    (tmp_path / "say_hello.py").write_text(_example("say_hello"), encoding="utf-8")
+    monkeypatch.setattr(cli, "__path__", [*cli.__path__, str(tmp_path)])  # as if the file were in cli/
+    monkeypatch.delitem(sys.modules, "motorsynergy.cli.say_hello", raising=False)
+    try:
+        assert "say-hello" in cli.build_parser().format_help()
+        assert cli.main(["say-hello", "you", "--times", "2"]) == 0
+        assert capsys.readouterr().out == "hello you hello you\n"
+    finally:
+        sys.modules.pop("motorsynergy.cli.say_hello", None)

@@ -1,14 +1,18 @@
 """The ``motorsynergy`` command: one subcommand per pipeline stage.
 
-Each subcommand lives in its own module in this package and exposes::
+Each subcommand lives in its own module in this package, named after it (``import_legacy.py``
+is ``motorsynergy import-legacy``), and defines::
 
-    def register(subparsers: argparse._SubParsersAction) -> None
+    HELP: str                 # its line in ``motorsynergy --help``
+    DESCRIPTION: str          # the text of ``motorsynergy COMMAND --help``
+    def add_arguments(parser: argparse.ArgumentParser) -> None
+    def handle(args: argparse.Namespace) -> int   # the exit status
 
-which adds its parser and sets ``func=`` to a handler ``handler(args) -> int``.
-Modules are discovered automatically (``pkgutil``), so adding a subcommand means
-adding one file, with no central list to edit. A subcommand stays a thin call to
-a public library function; errors of type :class:`~motorsynergy.errors.MotorsynergyError`
-print one line and exit with status 2.
+and optionally ``USAGE`` (a usage line) and ``RAW_DESCRIPTION = True`` (keep the description's line
+breaks). Modules are discovered automatically (``pkgutil``), so adding a subcommand means adding one
+file, with no central list to edit; :func:`build_parser` makes the parser the same way for all of them.
+A subcommand stays a thin call to a public library function; errors of type
+:class:`~motorsynergy.errors.MotorsynergyError` print one line and exit with status 2.
 """
 
 from __future__ import annotations
@@ -18,6 +22,7 @@ import importlib
 import pkgutil
 import sys
 from collections.abc import Sequence
+from types import ModuleType
 
 from motorsynergy.errors import MotorsynergyError
 
@@ -40,10 +45,11 @@ _BUILDING_FOR: str | None = None
 
 
 def wants_flags(command: str) -> bool:
-    """Whether ``register`` should generate ``command``'s many config flags now.
+    """Whether ``command``'s flags (``add_arguments``) should be built now.
 
-    ``motorsynergy --help`` and any other subcommand need only its name and help line, so the
-    generated flags of ``train`` and ``run`` are built only when that command is the one run.
+    ``motorsynergy --help`` and any other subcommand need only its name and help line, so a
+    command's flags (many of them generated from the configs, for ``train`` and ``run``) are built
+    only when that command is the one run.
     """
     return _BUILDING_FOR is None or _BUILDING_FOR == command
 
@@ -70,13 +76,21 @@ def _build_parser() -> argparse.ArgumentParser:
     parser.add_argument("--version", action=_Version, nargs=0, help="show the version and exit")
     subparsers = parser.add_subparsers(dest="command", metavar="COMMAND")
     for info in sorted(pkgutil.iter_modules(__path__), key=lambda m: m.name):
-        if info.name.startswith("_"):
-            continue
-        module = importlib.import_module(f"{__name__}.{info.name}")
-        register = getattr(module, "register", None)
-        if register is not None:
-            register(subparsers)
+        if not info.name.startswith("_"):
+            _add_command(subparsers, importlib.import_module(f"{__name__}.{info.name}"))
     return parser
+
+
+def _add_command(subparsers: argparse._SubParsersAction, module: ModuleType) -> None:
+    """The subcommand of one module (see the package's docstring for what the module defines)."""
+    name = module.__name__.rsplit(".", 1)[1].replace("_", "-")
+    raw = getattr(module, "RAW_DESCRIPTION", False)
+    parser = subparsers.add_parser(
+        name, help=module.HELP, description=module.DESCRIPTION, usage=getattr(module, "USAGE", None),
+        formatter_class=argparse.RawDescriptionHelpFormatter if raw else argparse.HelpFormatter)
+    parser.set_defaults(func=module.handle)
+    if wants_flags(name):
+        module.add_arguments(parser)
 
 
 def _did_you_mean(parser: argparse.ArgumentParser, argv: Sequence[str]) -> None:

@@ -10,20 +10,20 @@ from typing import Any
 from motorsynergy.cli._options import Options
 from motorsynergy.synergy.settings import AnalysisSettings
 
-__all__ = ["OPTIONS", "register"]
+__all__ = ["DESCRIPTION", "HELP", "OPTIONS", "add_arguments", "handle"]
+
+HELP = "spatial and spatiotemporal synergy of every checkpoint of a run or experiment"
+DESCRIPTION = (
+    "Write <run>/synergy.csv (columns Checkpoint, Surface Area, P, PI, E, PP, PPI, Spatial area; "
+    "rows from the final checkpoint to the first) and <run>/synergy_long.csv. Settings come from "
+    "run.json's analysis_agent; the options below override them."
+)
 
 #: One flag per field of :class:`AnalysisSettings` (each overrides the agent's row); ``--agent`` picks the row.
 OPTIONS = Options(AnalysisSettings, skip={"agent"})
 
 
-def register(subparsers: argparse._SubParsersAction) -> None:
-    parser = subparsers.add_parser(
-        "analyze",
-        help="spatial and spatiotemporal synergy of every checkpoint of a run or experiment",
-        description="Write <run>/synergy.csv (columns Checkpoint, Surface Area, P, PI, E, PP, PPI, Spatial area; "
-        "rows from the final checkpoint to the first) and <run>/synergy_long.csv. Settings come from "
-        "run.json's analysis_agent; the options below override them.",
-    )
+def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("path", help="a run folder (with run.json) or an experiment folder")
     parser.add_argument(
         "--no-div", action="store_true",
@@ -32,10 +32,9 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     parser.add_argument("--agent", default=None, help="settings of this agent instead of run.json's")
     OPTIONS.add_to(parser, "analysis settings (override the agent's; a --length alone switches to a fixed "
                            "window)")
-    parser.set_defaults(func=_run)
 
 
-def _run(args: argparse.Namespace) -> int:
+def handle(args: argparse.Namespace) -> int:
     from motorsynergy.errors import MotorsynergyError
     from motorsynergy.synergy.analysis import analyze_experiment, analyze_run
     from motorsynergy.synergy.settings import analysis_settings

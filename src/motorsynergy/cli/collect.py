@@ -15,13 +15,15 @@ from motorsynergy.cli._options import Options, build
 from motorsynergy.errors import MotorsynergyError
 from motorsynergy.rollouts.config import CollectConfig
 
-_DESCRIPTION = (
+DESCRIPTION = (
     "Deterministic, seeded rollouts of every checkpoint of a run (rollouts/<epoch>.npz). Checkpoints "
     "already collected with the same settings are skipped; a missing, corrupt or stale file is reported "
     "and collected again."
 )
 
-__all__ = ["OPTIONS", "find_runs", "register"]
+__all__ = ["DESCRIPTION", "HELP", "OPTIONS", "add_arguments", "find_runs", "handle"]
+
+HELP = "deterministic rollouts of every checkpoint of a run (rollouts/<epoch>.npz)"
 
 #: The flags of :class:`CollectConfig` (``--n-episodes``, ``--n-steps``, ``--seed``; the old names stay aliases).
 OPTIONS = Options(CollectConfig, alias={"n_episodes": "episodes", "n_steps": "steps"})
@@ -41,7 +43,7 @@ def find_runs(path: Path) -> list[Path]:
     return runs
 
 
-def _handler(args: argparse.Namespace) -> int:
+def handle(args: argparse.Namespace) -> int:
     from motorsynergy.rollouts.dispatch import prefer_single_threaded_xla, prefer_sync_dispatch
 
     prefer_single_threaded_xla()
@@ -61,12 +63,7 @@ def _handler(args: argparse.Namespace) -> int:
     return 0
 
 
-def register(subparsers: argparse._SubParsersAction) -> None:
-    parser = subparsers.add_parser(
-        "collect",
-        help="deterministic rollouts of every checkpoint of a run (rollouts/<epoch>.npz)",
-        description=_DESCRIPTION,
-    )
+def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("run", nargs="+", help="run folder(s), or experiment folder(s) holding runs")
     parser.add_argument("--every", type=int, default=1, metavar="K",
                         help="collect checkpoints whose epoch is a multiple of K (default: all)")
@@ -77,4 +74,3 @@ def register(subparsers: argparse._SubParsersAction) -> None:
                              "interruption writes); default: the grid and the final epoch only")
     parser.add_argument("-v", "--verbose", action="store_true", help="also list checkpoints already collected")
     OPTIONS.add_to(parser, "collection (the fields of a config file's [collect] table)")
-    parser.set_defaults(func=_handler)

@@ -10,16 +10,18 @@ from __future__ import annotations
 
 import argparse
 
-_DESCRIPTION = (
+DESCRIPTION = (
     "The README's main job: SAC on paper 2's 4-joint planar arm from two seeds, every checkpoint rolled "
     "out, synergies measured and summarised (a few minutes on 2 cores). Run it again to finish an "
     "interrupted demo or to re-print its results."
 )
 
-__all__ = ["register"]
+__all__ = ["DESCRIPTION", "HELP", "add_arguments", "handle"]
+
+HELP = "a small real experiment end to end: train -> collect -> analyze -> summarize (minutes)"
 
 
-def _handler(args: argparse.Namespace) -> int:
+def handle(args: argparse.Namespace) -> int:
     from motorsynergy.rollouts.dispatch import prefer_single_threaded_xla
 
     prefer_single_threaded_xla()  # before JAX starts: one single-threaded XLA process per core is fastest
@@ -30,14 +32,8 @@ def _handler(args: argparse.Namespace) -> int:
     return 0
 
 
-def register(subparsers: argparse._SubParsersAction) -> None:
-    parser = subparsers.add_parser(
-        "demo",
-        help="a small real experiment end to end: train -> collect -> analyze -> summarize (minutes)",
-        description=_DESCRIPTION,
-    )
+def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--out", default="results/demo", help="experiment folder to write (default results/demo)")
     parser.add_argument("--seeds", type=int, nargs="+", default=[1, 2], help="training seeds (default 1 2)")
     parser.add_argument("--epochs", type=int, default=20, help="training epochs of 1000 steps (default 20)")
     parser.add_argument("-v", "--verbose", action="store_true", help="also list work already done")
-    parser.set_defaults(func=_handler)

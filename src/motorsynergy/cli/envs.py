@@ -6,25 +6,22 @@ import argparse
 
 from motorsynergy.cli._agents import add_agent_flags, env_overrides
 
-__all__ = ["register"]
+__all__ = ["DESCRIPTION", "HELP", "add_arguments", "handle"]
+
+HELP = "list environment ids with body, dof, observation/action sizes and task"
+DESCRIPTION = "List every registered environment id, or describe one with its joint table."
 
 
-def register(subparsers: argparse._SubParsersAction) -> None:
-    parser = subparsers.add_parser(
-        "envs",
-        help="list environment ids with body, dof, observation/action sizes and task",
-        description="List every registered environment id, or describe one with its joint table.",
-    )
+def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("ids", nargs="*", metavar="PATTERN",
                         help="ids to list: part of an id (Ant, squat; any case) or a glob ('*Squat*-v0'); "
                              "default: all")
     parser.add_argument("--paper", choices=["P1", "P2", "P3"], help="only the ids this paper used")
     parser.add_argument("--describe", metavar="ID", help="print the parameters and joint table of one id")
     add_agent_flags(parser)
-    parser.set_defaults(func=_run)
 
 
-def _run(args: argparse.Namespace) -> int:
+def handle(args: argparse.Namespace) -> int:
     from motorsynergy.errors import MotorsynergyError
     from motorsynergy.tasks import env_ids
     from motorsynergy.tasks.catalog import describe, env_table, filter_ids

@@ -10,9 +10,11 @@ from __future__ import annotations
 
 import argparse
 
-__all__ = ["register"]
+__all__ = ["DESCRIPTION", "HELP", "add_arguments", "handle"]
 
-_DESCRIPTION = """Print every run of a plan (a shipped one: paper1, paper2, paper3, or a TOML file) at a scale,
+HELP = "list a plan's runs and their cost (steps, hours, disk)"
+
+DESCRIPTION = """Print every run of a plan (a shipped one: paper1, paper2, paper3, or a TOML file) at a scale,
 with its cost on this machine: env steps, hours at the measured speed, disk; then the totals.
 The speed of each distinct learner shape is measured once here (10-30 s each) and cached."""
 
@@ -28,7 +30,7 @@ def _duration(seconds: float | None) -> str:
     return "not measured" if seconds is None else format_seconds(seconds)
 
 
-def _handler(args: argparse.Namespace) -> int:
+def handle(args: argparse.Namespace) -> int:
     from motorsynergy.rollouts.dispatch import prefer_single_threaded_xla
 
     prefer_single_threaded_xla()  # the speed is measured as the jobs will run: single-threaded
@@ -125,9 +127,7 @@ def _print_power(plan: object, scale: str) -> None:
         print(f"    {r['claim']}{mark} [{r['label']}]: {n} seeds, one-sided alpha {r['alpha']:.3g}: {d}")
 
 
-def register(subparsers: argparse._SubParsersAction) -> None:
-    parser = subparsers.add_parser("plan", help="list a plan's runs and their cost (steps, hours, disk)",
-                                   description=_DESCRIPTION)
+def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("plan", help="paper1, paper2, paper3, or a plan TOML file (docs/reproducing.md)")
     parser.add_argument("--scale", default=None, help="one scale (default: every scale of the plan)")
     parser.add_argument("--results", default="results", help="results root (default results)")
@@ -140,4 +140,3 @@ def register(subparsers: argparse._SubParsersAction) -> None:
                         help="do not measure speeds; use the cached ones only")
     parser.add_argument("--gpu-speed", type=float, default=None, metavar="STEPS_PER_S",
                         help="env-steps/s of one vmapped process on your GPU, for the GPU estimate")
-    parser.set_defaults(func=_handler)

@@ -7,29 +7,28 @@ import argparse
 from motorsynergy.cli._options import Options, build
 from motorsynergy.rollouts.config import PlayConfig
 
-__all__ = ["OPTIONS", "register"]
+__all__ = ["DESCRIPTION", "HELP", "OPTIONS", "add_arguments", "handle"]
+
+HELP = "render a checkpoint's policy into an MP4 or GIF (EGL, falling back to OSMesa)"
+DESCRIPTION = (
+    "Run the deterministic policy of one checkpoint for a few episodes and save every step "
+    "as a video frame. Episode i starts from the reset seed the collection recorded for it, so the "
+    "video shows the episodes that were analysed. Default output: RUN/videos/<epoch>.mp4 (.gif when no "
+    "MP4 encoder is installed; pip install \"motorsynergy[video]\" adds one). See docs/pipeline.md."
+)
 
 #: The flags of :class:`PlayConfig` (``--checkpoint`` for its ``epoch``).
 OPTIONS = Options(PlayConfig, rename={"epoch": "checkpoint"})
 
 
-def register(subparsers: argparse._SubParsersAction) -> None:
-    parser = subparsers.add_parser(
-        "play",
-        help="render a checkpoint's policy into an MP4 or GIF (EGL, falling back to OSMesa)",
-        description="Run the deterministic policy of one checkpoint for a few episodes and save every step "
-        "as a video frame. Episode i starts from the reset seed the collection recorded for it, so the "
-        "video shows the episodes that were analysed. Default output: RUN/videos/<epoch>.mp4 (.gif when no "
-        "MP4 encoder is installed; pip install \"motorsynergy[video]\" adds one). See docs/pipeline.md.",
-    )
+def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("run", metavar="RUN", help="run folder results/<experiment>/<env-id>/<algo>/seed-<k>, "
                         "or one of its checkpoint folders")
     parser.add_argument("-o", "--output", help="video file (.mp4 or .gif); default RUN/videos/<epoch:06d>.mp4")
     OPTIONS.add_to(parser, "what to record")
-    parser.set_defaults(func=_run)
 
 
-def _run(args: argparse.Namespace) -> int:
+def handle(args: argparse.Namespace) -> int:
     from motorsynergy.rollouts.video import plan_play, play_headless
 
     config = build(PlayConfig, OPTIONS.values(args), where="command line")

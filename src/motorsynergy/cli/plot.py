@@ -14,12 +14,14 @@ import argparse
 from motorsynergy.cli._options import Options, build
 from motorsynergy.plots.options import FigureOptions
 
-__all__ = ["OPTIONS", "register"]
+__all__ = ["DESCRIPTION", "HELP", "OPTIONS", "add_arguments", "handle"]
+
+HELP = "one figure of the papers (learning curves, R² curves, bars, ...)"
 
 #: The flags of :class:`FigureOptions`; each kind receives the ones its function takes.
 OPTIONS = Options(FigureOptions)
 
-_DESCRIPTION = (
+DESCRIPTION = (
     "Draw one figure type from the tables of runs (synergy.csv, synergy_long.csv, progress.csv, rollouts). "
     "RESULTS: folders (every run below, one group per env id), LABEL=FOLDER (one group called LABEL), or a "
     "group file (.toml/.json with a table 'groups' of label = [folders]). Writes a PNG and an SVG (or PDF). "
@@ -53,7 +55,7 @@ def _plot_synergy_file(args: argparse.Namespace) -> int:
     return 0
 
 
-def _handler(args: argparse.Namespace) -> int:
+def handle(args: argparse.Namespace) -> int:
     from motorsynergy.plots.kinds import get_kind, list_lines
 
     if args.list:
@@ -113,10 +115,7 @@ def _handler(args: argparse.Namespace) -> int:
     return 0
 
 
-def register(subparsers: argparse._SubParsersAction) -> None:
-    parser = subparsers.add_parser(
-        "plot", help="one figure of the papers (learning curves, R² curves, bars, ...)", description=_DESCRIPTION
-    )
+def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("kind", nargs="?", metavar="KIND", help="figure kind (see --list)")
     parser.add_argument("results", nargs="*", metavar="RESULTS", help="folders, LABEL=FOLDER or a group file")
     parser.add_argument("-o", "--output", metavar="FILE", help="output file, .png/.svg/.pdf (default KIND.png)")
@@ -125,4 +124,3 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         "--run", type=int, default=None, metavar="N", help="which run of RESULTS for one-run figures"
     )
     OPTIONS.add_to(parser, "figure options (each kind takes those its function has)")
-    parser.set_defaults(func=_handler)

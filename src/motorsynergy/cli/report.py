@@ -11,16 +11,18 @@ from pathlib import Path
 
 from motorsynergy.errors import MotorsynergyError
 
-__all__ = ["register"]
+__all__ = ["DESCRIPTION", "HELP", "add_arguments", "handle"]
 
-_DESCRIPTION = (
+HELP = "report.html of an experiment: figures, tables, provenance"
+
+DESCRIPTION = (
     "Write EXPERIMENT/report.html: every figure (also saved under EXPERIMENT/figures/, SVG by default), the "
     "metric tables, videos of the last checkpoint where made, and each run's configuration, versions and "
     "provenance. Self-contained: opens offline. An incomplete experiment gives a page that says what is missing."
 )
 
 
-def _handler(args: argparse.Namespace) -> int:
+def handle(args: argparse.Namespace) -> int:
     from motorsynergy.experiments.report import env_joint_names
     from motorsynergy.fileio import folder_lock
     from motorsynergy.report import write_report
@@ -38,10 +40,7 @@ def _handler(args: argparse.Namespace) -> int:
     return 0
 
 
-def register(subparsers: argparse._SubParsersAction) -> None:
-    parser = subparsers.add_parser(
-        "report", help="report.html of an experiment: figures, tables, provenance", description=_DESCRIPTION
-    )
+def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("experiment", help="experiment folder (results/<experiment>)")
     parser.add_argument(
         "-o", "--output", metavar="FILE", default=None, help="page to write (default EXPERIMENT/report.html)"
@@ -60,4 +59,3 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         default=None,
         help="draw only these figure kinds (default: all; `plot --list` names them)",
     )
-    parser.set_defaults(func=_handler)

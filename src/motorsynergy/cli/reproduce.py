@@ -8,16 +8,18 @@ from __future__ import annotations
 
 import argparse
 
-__all__ = ["register"]
+__all__ = ["DESCRIPTION", "HELP", "add_arguments", "handle"]
 
-_DESCRIPTION = """Run every job of a plan (paper1, paper2, paper3, or a TOML file) at a scale: train -> collect ->
+HELP = "run a paper's plan at a scale (resumable, --jobs, Ray)"
+
+DESCRIPTION = """Run every job of a plan (paper1, paper2, paper3, or a TOML file) at a scale: train -> collect ->
 analyze for each (run, seed), --jobs at a time, one single-threaded process each; then summarize, write
 the report, the plan's group figures and the claims table (claims.md) in RESULTS/<plan>-<scale>.
 Run the same command again after an interruption: finished work is skipped, the rest resumes.
 `motorsynergy plan PLAN --scale S` shows what it will cost first."""
 
 
-def _handler(args: argparse.Namespace) -> int:
+def handle(args: argparse.Namespace) -> int:
     import sys
 
     from motorsynergy.experiments.reproduce import reproduce
@@ -53,9 +55,7 @@ def _handler(args: argparse.Namespace) -> int:
     return 0
 
 
-def register(subparsers: argparse._SubParsersAction) -> None:
-    parser = subparsers.add_parser("reproduce", help="run a paper's plan at a scale (resumable, --jobs, Ray)",
-                                   description=_DESCRIPTION)
+def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("plan", help="paper1, paper2, paper3, or a plan TOML file (docs/reproducing.md)")
     parser.add_argument("--scale", required=True, help="smoke, quick, paper, or a scale of the plan file")
     from motorsynergy.experiments.concurrency import jobs_argument
@@ -73,4 +73,3 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     parser.add_argument("--vmap-seeds", action=argparse.BooleanOptionalAction, default=None,
                         help="train the seeds of each run in one process (vmapped on a GPU); default: as the "
                         "scale says (vmap_seeds = true in the gpu scales), when JAX finds a GPU")
-    parser.set_defaults(func=_handler)

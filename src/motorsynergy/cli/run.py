@@ -10,7 +10,7 @@ from __future__ import annotations
 import argparse
 from typing import Any
 
-_DESCRIPTION = """Train -> collect -> analyze -> summarize -> report in one command. Run the same command again
+DESCRIPTION = """Train -> collect -> analyze -> summarize -> report in one command. Run the same command again
 after an interruption: finished work is skipped, the rest is done.
 
 The training flags are those of motorsynergy train; --config FILE (TOML, YAML, JSON) holds the
@@ -18,7 +18,12 @@ same fields (training fields in a [train] table), and a finished run's run.json 
 run: motorsynergy run --config results/x/ENV/sac/seed-1/run.json --experiment again.
 """
 
-__all__ = ["register"]
+__all__ = ["DESCRIPTION", "HELP", "RAW_DESCRIPTION", "USAGE", "add_arguments", "handle"]
+
+HELP = "train -> collect -> analyze -> summarize -> report in one command (resumable)"
+USAGE = "motorsynergy run [--config FILE] [--env ID] [--algo NAME] [flags below]"
+#: Keep the description's line breaks in ``--help``.
+RAW_DESCRIPTION = True
 
 
 def _options() -> Any:
@@ -31,7 +36,7 @@ def _options() -> Any:
         alias={"collect.n_episodes": "episodes", "collect.n_steps": "steps"}, skip=("log",))
 
 
-def _handler(args: argparse.Namespace) -> int:
+def handle(args: argparse.Namespace) -> int:
     from motorsynergy.rollouts.dispatch import prefer_single_threaded_xla
 
     prefer_single_threaded_xla()  # before JAX starts: one single-threaded XLA process per core is fastest
@@ -51,22 +56,11 @@ def _handler(args: argparse.Namespace) -> int:
     return 0
 
 
-def register(subparsers: argparse._SubParsersAction) -> None:
-    from motorsynergy.cli import wants_flags
+def add_arguments(parser: argparse.ArgumentParser) -> None:
     from motorsynergy.cli._training import add_shared_flags
 
-    parser = subparsers.add_parser(
-        "run",
-        help="train -> collect -> analyze -> summarize -> report in one command (resumable)",
-        description=_DESCRIPTION,
-        formatter_class=argparse.RawDescriptionHelpFormatter,
-        usage="motorsynergy run [--config FILE] [--env ID] [--algo NAME] [flags below]",
-    )
-    parser.set_defaults(func=_handler)
-    if not wants_flags("run"):
-        return  # another command runs: its name and help line are all that is needed
     options = _options()
     options.add_to(parser, "training, rollouts and analysis (PipelineConfig)")
     add_shared_flags(parser)
     parser.add_argument("-v", "--verbose", action="store_true", help="also list work already done")
-    parser.set_defaults(func=_handler, options=options)
+    parser.set_defaults(options=options)

@@ -6,19 +6,19 @@ import argparse
 
 from motorsynergy.cli._agents import add_agent_flags, env_overrides
 
-__all__ = ["register"]
+__all__ = ["DESCRIPTION", "HELP", "add_arguments", "handle"]
+
+HELP = "render a still image of an environment (EGL, falling back to OSMesa)"
+DESCRIPTION = (
+    "Reset an environment, optionally step it with zero actions, and save one frame "
+    "(PNG, JPEG, ... by the file's suffix). The camera frames the body; see docs/bodies.md."
+)
 
 # = motorsynergy.tasks.camera.VIEWS, not imported so that --help stays fast
 _CAMERAS = "side, three-quarter, top, tracking"
 
 
-def register(subparsers: argparse._SubParsersAction) -> None:
-    parser = subparsers.add_parser(
-        "show",
-        help="render a still image of an environment (EGL, falling back to OSMesa)",
-        description="Reset an environment, optionally step it with zero actions, and save one frame "
-        "(PNG, JPEG, ... by the file's suffix). The camera frames the body; see docs/bodies.md.",
-    )
+def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("env_id", metavar="ID", help="registered id or family name")
     parser.add_argument("-o", "--output", required=True, help="image file to write (.png, .jpg, .webp, ...)")
     parser.add_argument("--width", type=int, default=480)
@@ -28,10 +28,9 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     parser.add_argument("--camera", metavar="VIEW",
                         help=f"one of {_CAMERAS} (default: tracking, the body's own view)")
     add_agent_flags(parser)
-    parser.set_defaults(func=_run)
 
 
-def _run(args: argparse.Namespace) -> int:
+def handle(args: argparse.Namespace) -> int:
     from motorsynergy.tasks import resolve
     from motorsynergy.tasks.camera import check_view
     from motorsynergy.tasks.media import check_image_path

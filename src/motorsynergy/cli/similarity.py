@@ -13,16 +13,15 @@ from pathlib import Path
 
 from motorsynergy.cli.synergy import parse_window  # the same START:LENGTH syntax
 
-__all__ = ["register"]
+__all__ = ["DESCRIPTION", "HELP", "RAW_DESCRIPTION", "add_arguments", "handle"]
+
+HELP = "synergy similarity between checkpoints, seeds and bodies (matched cosine vs shuffled baseline)"
+DESCRIPTION = __doc__
+#: Keep the description's line breaks in ``--help``.
+RAW_DESCRIPTION = True
 
 
-def register(subparsers: argparse._SubParsersAction) -> None:
-    parser = subparsers.add_parser(
-        "similarity",
-        help="synergy similarity between checkpoints, seeds and bodies (matched cosine vs shuffled baseline)",
-        description=__doc__,
-        formatter_class=argparse.RawDescriptionHelpFormatter,
-    )
+def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument(
         "paths", nargs="+", metavar="PATH",
         help="run folders (run.json + rollouts/), experiment folders (every run inside), or .npz files "
@@ -41,7 +40,6 @@ def register(subparsers: argparse._SubParsersAction) -> None:
                              "final one (default 0.9)")
     parser.add_argument("--shuffles", type=int, default=200, help="shuffles for the baseline (default 200)")
     parser.add_argument("-o", "--out", default="similarity.csv", help="output CSV (default ./similarity.csv)")
-    parser.set_defaults(func=_run)
 
 
 def _groups(args: argparse.Namespace) -> list:
@@ -67,7 +65,7 @@ def _groups(args: argparse.Namespace) -> list:
     return groups
 
 
-def _run(args: argparse.Namespace) -> int:
+def handle(args: argparse.Namespace) -> int:
     from motorsynergy.synergy.compare import compare_synergy_sets, settled_epoch
 
     groups = _groups(args)

@@ -5,22 +5,21 @@ from __future__ import annotations
 
 import argparse
 
-__all__ = ["register"]
+__all__ = ["DESCRIPTION", "HELP", "add_arguments", "handle"]
+
+HELP = "FSA/DSA/ASA and correlations per run and across runs, split by algorithm"
+DESCRIPTION = (
+    "Read every <run>/synergy.csv of an experiment and write summary/<env-id>/"
+    "{process_all_surface,final_summary}.csv, summary.csv and summary_long.csv."
+)
 
 
-def register(subparsers: argparse._SubParsersAction) -> None:
-    parser = subparsers.add_parser(
-        "summarize",
-        help="FSA/DSA/ASA and correlations per run and across runs, split by algorithm",
-        description="Read every <run>/synergy.csv of an experiment and write summary/<env-id>/"
-        "{process_all_surface,final_summary}.csv, summary.csv and summary_long.csv.",
-    )
+def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("experiment", help="experiment folder (results/<experiment>)")
     parser.add_argument("--no-div", action="store_true", help="summarise the synergy_no_div.csv tables")
-    parser.set_defaults(func=_run)
 
 
-def _run(args: argparse.Namespace) -> int:
+def handle(args: argparse.Namespace) -> int:
     import sys
     import warnings
     from pathlib import Path

@@ -13,7 +13,15 @@ from motorsynergy.cli._options import Options, build
 from motorsynergy.errors import MotorsynergyError
 from motorsynergy.synergy.options import CountThresholds, NMFOptions
 
-__all__ = ["COUNT_OPTIONS", "NMF_OPTIONS", "register"]
+__all__ = ["COUNT_OPTIONS", "DESCRIPTION", "HELP", "NMF_OPTIONS", "add_arguments", "handle"]
+
+HELP = "synergies (PCA, NMF) of any (episodes, time, channels) recording"
+DESCRIPTION = (
+    "Spatial, spatiotemporal or temporal synergies of a .npy/.npz/.csv recording: prints the "
+    "VAF (or R²) curve for k = 1..K, its area and the number of synergies (smallest k with VAF >= 90 %, "
+    "the same with every channel >= 75 %, the knee), and writes the curve as CSV (one row per k, then "
+    "a row 'area'). See docs/synergy.md."
+)
 
 #: The flags of :class:`NMFOptions` (``--split-signs``, ``--restarts``, ``--seed``, ``--tol``, ``--max-iter``).
 NMF_OPTIONS = Options(NMFOptions, rename={"split": "split-signs"})
@@ -39,15 +47,7 @@ def _align(text: str) -> int | None:
         raise argparse.ArgumentTypeError(f"--align must be a joint index or 'none', got {text!r}") from None
 
 
-def register(subparsers: argparse._SubParsersAction) -> None:
-    parser = subparsers.add_parser(
-        "synergy",
-        help="synergies (PCA, NMF) of any (episodes, time, channels) recording",
-        description="Spatial, spatiotemporal or temporal synergies of a .npy/.npz/.csv recording: prints the "
-        "VAF (or R²) curve for k = 1..K, its area and the number of synergies (smallest k with VAF >= 90 %, "
-        "the same with every channel >= 75 %, the knee), and writes the curve as CSV (one row per k, then "
-        "a row 'area'). See docs/synergy.md.",
-    )
+def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("file", help=".npy (episodes, steps, channels), .npz, or .csv (rows = samples)")
     parser.add_argument("--type", required=True, choices=("spatial", "spatiotemporal", "temporal"), dest="kind")
     parser.add_argument(
@@ -92,10 +92,9 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     parser.add_argument("-o", "--out", default=None, help="output CSV (default: FILE.<type>.<method>.synergy.csv)")
     NMF_OPTIONS.add_to(parser, "nmf (with --method nmf)")
     COUNT_OPTIONS.add_to(parser, "how many synergies")
-    parser.set_defaults(func=_run)
 
 
-def _run(args: argparse.Namespace) -> int:
+def handle(args: argparse.Namespace) -> int:
     from motorsynergy.synergy.tool import synergy_of_file
 
     start, length = args.window

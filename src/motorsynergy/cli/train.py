@@ -15,10 +15,15 @@ import os
 import sys
 from typing import Any
 
-__all__ = ["register"]
+__all__ = ["DESCRIPTION", "HELP", "RAW_DESCRIPTION", "USAGE", "add_arguments", "handle"]
+
+HELP = "train SAC/TD3 agents with checkpoints, resume and many seeds"
+USAGE = "motorsynergy train [--config FILE] [--env ID] [--algo NAME] [flags below]"
+#: Keep the description's line breaks in ``--help``.
+RAW_DESCRIPTION = True
 
 _XLA_SINGLE_THREAD = "--xla_cpu_multi_thread_eigen=false intra_op_parallelism_threads=1"
-_DESCRIPTION = """Train SAC/TD3 agents: checkpoints, resume, many seeds in one process.
+DESCRIPTION = """Train SAC/TD3 agents: checkpoints, resume, many seeds in one process.
 
 Every field of the training config and of the algorithm's config is a flag; --config FILE
 (TOML, YAML, JSON, or a finished run's run.json) gives them from a file, and flags override it.
@@ -36,17 +41,10 @@ def _options() -> Any:
     return training_options(TrainConfig)
 
 
-def register(subparsers: argparse._SubParsersAction) -> None:
-    """Add the ``train`` subcommand (flags generated from ``TrainConfig`` and the algorithm configs)."""
-    from motorsynergy.cli import wants_flags
+def add_arguments(p: argparse.ArgumentParser) -> None:
+    """The flags generated from ``TrainConfig`` and the algorithm configs, and the resume/synergy extras."""
     from motorsynergy.cli._training import add_shared_flags
 
-    p = subparsers.add_parser("train", help="train SAC/TD3 agents with checkpoints, resume and many seeds",
-                              description=_DESCRIPTION, formatter_class=argparse.RawDescriptionHelpFormatter,
-                              usage="motorsynergy train [--config FILE] [--env ID] [--algo NAME] [flags below]")
-    p.set_defaults(func=_run)
-    if not wants_flags("train"):
-        return  # another command runs: its name and help line are all that is needed
     options = _options()
     options.add_to(p, "training (TrainConfig)")
     add_shared_flags(p)
@@ -69,10 +67,10 @@ def register(subparsers: argparse._SubParsersAction) -> None:
                           "<run>/synergy_live.csv (and --log backends); `collect` then skips them")
     syn.add_argument("--live-episodes", type=int, default=10, help="rollouts per live checkpoint (default 10)")
     syn.add_argument("--live-steps", type=int, default=1000, help="steps per live rollout (default 1000)")
-    p.set_defaults(func=_run, options=options)
+    p.set_defaults(options=options)
 
 
-def _run(args: argparse.Namespace) -> int:
+def handle(args: argparse.Namespace) -> int:
     if "jax" not in sys.modules:  # one single-threaded XLA process per core is fastest here
         os.environ.setdefault("XLA_FLAGS", _XLA_SINGLE_THREAD)
     from motorsynergy.cli._training import build_config, config_from_args
