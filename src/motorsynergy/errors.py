@@ -8,6 +8,10 @@ found, and *how to fix it*.
 
 from __future__ import annotations
 
+from collections.abc import Collection, Iterable
+
+__all__ = ["MotorsynergyError", "require_names"]
+
 
 class MotorsynergyError(ValueError):
     """A problem with user input or data on disk, with a message that says how to fix it."""
@@ -23,3 +27,14 @@ class MotorsynergyError(ValueError):
         if fix:
             parts.append(f" — fix: {fix}")
         super().__init__("".join(parts))
+
+
+def require_names(required: Iterable[str], found: Collection[str], *, kind: str, where: str, fix: str) -> None:
+    """Refuse ``found`` (the arrays of a file, the columns of a table) when a ``required`` name is absent.
+
+    The message lists every missing name and every name there is, so that a file written by another
+    version, or by another command, is recognised at once.
+    """
+    missing = [name for name in required if name not in found]
+    if missing:
+        raise MotorsynergyError(f"missing {kind} {missing}; found {list(found)}", where=where, fix=fix)

@@ -37,7 +37,7 @@ from typing import Any
 
 import numpy as np
 
-from motorsynergy.errors import MotorsynergyError
+from motorsynergy.errors import MotorsynergyError, require_names
 
 __all__ = [
     "LOCK_NAME",
@@ -206,13 +206,8 @@ def load_npz(path: str | os.PathLike[str], *, required: tuple[str, ...] = ()) ->
         raise MotorsynergyError(
             f"truncated or corrupt .npz file ({exc})", where=str(path), fix="delete it and re-create it"
         ) from exc
-    missing = [name for name in required if name not in arrays]
-    if missing:
-        raise MotorsynergyError(
-            f"missing arrays {missing}; found {sorted(arrays)}",
-            where=str(path),
-            fix="delete it and re-create it with this version of motorsynergy",
-        )
+    require_names(required, sorted(arrays), kind="arrays", where=str(path),
+                  fix="delete it and re-create it with this version of motorsynergy")
     return arrays
 
 

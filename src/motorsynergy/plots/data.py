@@ -27,7 +27,7 @@ from typing import Any
 
 import numpy as np
 
-from motorsynergy.errors import MotorsynergyError
+from motorsynergy.errors import MotorsynergyError, require_names
 from motorsynergy.fileio import read_json
 from motorsynergy.rundata import rollout_files
 from motorsynergy.synergy.analysis import SYNERGY_COLUMNS
@@ -76,13 +76,8 @@ def read_table(
         reader = csv.DictReader(handle)
         rows = list(reader)
         fields = list(reader.fieldnames or [])
-    missing = [name for name in required if name not in fields]
-    if missing:
-        raise MotorsynergyError(
-            f"{path.name} has no column {', '.join(repr(m) for m in missing)} (it has {fields})",
-            where=str(path),
-            fix=f"make it again with `{command} {target}`",
-        )
+    require_names(required, fields, kind="columns", where=str(path),
+                  fix=f"make it again with `{command} {target}`")
     table: dict[str, np.ndarray] = {}
     for name in fields:
         values = [row.get(name) or "nan" for row in rows]

@@ -10,7 +10,7 @@ from collections.abc import Iterable, Mapping, Sequence
 from pathlib import Path
 from typing import Any
 
-from motorsynergy.errors import MotorsynergyError
+from motorsynergy.errors import MotorsynergyError, require_names
 from motorsynergy.fileio import atomic_write_text
 
 __all__ = ["format_value", "read_csv", "write_csv"]
@@ -49,11 +49,6 @@ def read_csv(path: str | os.PathLike[str], required: Sequence[str] = ()) -> list
         reader = csv.DictReader(handle)
         rows = list(reader)
         fields = reader.fieldnames or []
-    missing = [name for name in required if name not in fields]
-    if missing:
-        raise MotorsynergyError(
-            f"missing columns {missing}; found {fields}",
-            where=str(path),
-            fix="re-create it with `motorsynergy analyze`",
-        )
+    require_names(required, fields, kind="columns", where=str(path),
+                  fix="re-create it with `motorsynergy analyze`")
     return rows
