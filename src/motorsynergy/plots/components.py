@@ -137,6 +137,19 @@ def _title(run: Run, result: CheckpointSynergy) -> str:
     return f"{run.label}, checkpoint {result.epoch} ({format_steps(steps)} env steps)"
 
 
+def _leading_components(
+    run: Run, epoch: int | None, kind: str, n: int, joint_names: Sequence[str] | None,
+    settings: AnalysisSettings | None,
+) -> tuple[CheckpointSynergy, list[str], np.ndarray, np.ndarray]:
+    """The checkpoint's analysis, the joint labels, and W and the variance shares of its first ``n``
+    components of ``kind`` (at most as many as there are), signs as :func:`oriented_factors`."""
+    result = checkpoint_synergy(run, epoch, settings)
+    dec = getattr(result, kind)
+    names = joint_labels(run, dec.synergies.shape[1], joint_names)
+    w, _, share = oriented_factors(dec, min(n, dec.n_components))
+    return result, names, w, share
+
+
 @styled
 def spatial_components(
     run: Run,
@@ -147,12 +160,9 @@ def spatial_components(
     settings: AnalysisSettings | None = None,
 ) -> Figure:
     """The first ``n`` spatial synergies W_k as horizontal bars of joint loadings (D.1 "PCA components")."""
-    result = checkpoint_synergy(run, epoch, settings)
-    dec = result.spatial
-    n = min(n, dec.n_components)
-    names = joint_labels(run, dec.synergies.shape[1], joint_names)
+    result, names, w, share = _leading_components(run, epoch, "spatial", n, joint_names, settings)
+    n = len(w)
     fig, axes = new_figure(n, width=min(PAGE, 2.3 * n + 0.8), height=0.25 * len(names) + 1.2)
-    w, _, share = oriented_factors(dec, n)
     for k, ax in enumerate(axes):
         gain = share[k]
         if gain < _NO_VARIANCE:
@@ -179,15 +189,11 @@ def spatiotemporal_components(
     settings: AnalysisSettings | None = None,
 ) -> Figure:
     """The first ``n`` spatiotemporal synergies: column k = W_k, row d = its waveform for joint d (D.2)."""
-    result = checkpoint_synergy(run, epoch, settings)
-    dec = result.spatiotemporal
-    n = min(n, dec.n_components)
-    n_joints = dec.synergies.shape[1]
-    names = joint_labels(run, n_joints, joint_names)
+    result, names, w, share = _leading_components(run, epoch, "spatiotemporal", n, joint_names, settings)
+    n, n_joints, steps = w.shape
     fig = Figure(figsize=(min(PAGE, 2.2 * n + 0.8), 0.55 * n_joints + 0.9), layout="constrained")
     grid = fig.subplots(n_joints, n, sharex=True, sharey=True, squeeze=False)
-    t = np.arange(dec.synergies.shape[2]) + result.window.start
-    w, _, share = oriented_factors(dec, n)
+    t = np.arange(steps) + result.window.start
     for k in range(n):
         for d in range(n_joints):
             ax = grid[d, k]
