@@ -14,6 +14,7 @@ import json
 import os
 import shlex
 import sys
+import time
 from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
@@ -35,11 +36,11 @@ __all__ = [
     "job_fingerprint",
     "jobs_dir",
     "last_error",
+    "prepare_job",
     "read_status",
     "retry_command",
     "run_job",
     "select_jobs",
-    "skip_finished",
     "with_parent_death_signal",
     "worker_argv",
     "worker_env",
@@ -93,15 +94,28 @@ def finished_earlier(job: Job, status: Path) -> bool:
     return True
 
 
-def skip_finished(job: Job, status: Path, log: Path, overview: Any, out: list[JobResult]) -> bool:
-    """Report ``job`` as done without starting it when it :func:`finished_earlier` (for every executor)."""
-    if not finished_earlier(job, status):
-        return False
-    overview.job_started(job, quiet=True)
-    result = JobResult(job, 0, 0.0, log, skipped=True)
-    out.append(result)
-    overview.job_finished(result)
-    return True
+def prepare_job(job: Job, experiment: Path, overview: Any, out: list[JobResult], *,
+                tag: str = "") -> tuple[Path, Path] | None:
+    """The job's log and status files, ready for a new attempt; ``None`` when it finished earlier.
+
+    For every executor. A job that :func:`finished_earlier` is reported as done without starting it
+    (a skipped :class:`JobResult` in ``out`` and on the overview). Otherwise its folder exists, the status
+    file of an earlier attempt is gone (the worker writes a new one when it starts, which is how the
+    executor tells that it started), and the log, appended to so that every attempt's output stays, has a
+    header line with the time, the job and ``tag`` (the executor, when it is not the local one).
+    """
+    log, status = job_files(experiment, job)
+    if finished_earlier(job, status):
+        overview.job_started(job, quiet=True)
+        result = JobResult(job, 0, 0.0, log, skipped=True)
+        out.append(result)
+        overview.job_finished(result)
+        return None
+    log.parent.mkdir(parents=True, exist_ok=True)
+    status.unlink(missing_ok=True)
+    with open(log, "ab") as handle:
+        handle.write(f"\n=== {time.strftime('%Y-%m-%d %H:%M:%S')} {job.label}{tag}\n".encode())
+    return log, status
 
 
 def find_job(jobs: Sequence[Job], run: str, seed: int) -> Job:

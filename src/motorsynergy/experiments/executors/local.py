@@ -11,10 +11,9 @@ from typing import Any
 
 from motorsynergy.experiments.jobs import (
     JobResult,
-    job_files,
     last_error,
+    prepare_job,
     read_status,
-    skip_finished,
     with_parent_death_signal,
     worker_argv,
     worker_env,
@@ -68,14 +67,11 @@ def run_local(plan: Plan, jobs: Sequence[Job], results: str | Path, experiment: 
         while queue or running:
             while queue and len(running) < n_jobs:
                 job = queue.pop(0)
-                log, status = job_files(experiment, job)
-                if skip_finished(job, status, log, overview, out):
+                files = prepare_job(job, experiment, overview, out)
+                if files is None:  # finished earlier
                     continue
-                log.parent.mkdir(parents=True, exist_ok=True)
-                status.unlink(missing_ok=True)
+                log, status = files
                 handle = open(log, "ab")
-                handle.write(f"\n=== {time.strftime('%Y-%m-%d %H:%M:%S')} {job.label}\n".encode())
-                handle.flush()
                 # SIGTERM when this process dies, even by kill -9: the worker checkpoints and stops
                 argv = with_parent_death_signal(worker_argv(plan, job, results, status), signal.SIGTERM)
                 process = subprocess.Popen(argv, stdout=handle, stderr=subprocess.STDOUT, env=env)

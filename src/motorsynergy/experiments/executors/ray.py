@@ -42,8 +42,8 @@ from motorsynergy.experiments.jobs import (
     JobResult,
     job_files,
     last_error,
+    prepare_job,
     read_status,
-    skip_finished,
     with_parent_death_signal,
     worker_argv,
     worker_env,
@@ -252,13 +252,10 @@ def run_ray(plan: Plan, jobs: Sequence[Job], results: str | Path, experiment: Pa
         overview.n_workers = max(1, int(ray.cluster_resources().get("CPU", n_jobs)))  # for the overall ETA
         task = ray.remote(num_cpus=1, max_retries=int(retries), retry_exceptions=False)(run_task)
         for job in jobs:
-            log, status = job_files(experiment, job)
-            if skip_finished(job, status, log, overview, out):  # as run_local: no task for a finished job
+            files = prepare_job(job, experiment, overview, out, tag=" (ray)")
+            if files is None:  # as run_local: no task for a finished job
                 continue
-            log.parent.mkdir(parents=True, exist_ok=True)
-            status.unlink(missing_ok=True)  # the task writes it when it starts
-            with open(log, "ab") as handle:
-                handle.write(f"\n=== {time.strftime('%Y-%m-%d %H:%M:%S')} {job.label} (ray)\n".encode())
+            log, status = files
             running[task.remote(task_spec(plan, job, results, experiment))] = _Task(job, log, status, time.time())
         while running:
             ready, _ = ray.wait(list(running), num_returns=len(running), timeout=poll)
