@@ -42,15 +42,7 @@ def handle(args: argparse.Namespace) -> int:
         check_view(args.camera)
     check_image_path(args.output)
     path, backend = render_still_headless(
-        args.env_id,
-        args.output,
-        width=args.width,
-        height=args.height,
-        steps=args.steps,
-        seed=args.seed,
-        camera=args.camera,
-        overrides=overrides,
-        agents=args.agents,
-    )
+        args.env_id, args.output, agents=args.agents, width=args.width, height=args.height, steps=args.steps,
+        seed=args.seed, camera=args.camera, **overrides)
     print(f"wrote {path} ({args.width}x{args.height}, {backend})")
     return 0

@@ -152,49 +152,27 @@ def render_still_headless(
     env_id: str,
     path: str | os.PathLike[str],
     *,
-    width: int = 480,
-    height: int = 480,
-    steps: int = 0,
-    seed: int = 0,
-    camera: str | None = None,
-    overrides: dict[str, Any] | None = None,
     agents: str | os.PathLike[str] | None = None,
     timeout: float = 120.0,
+    **options: Any,
 ) -> tuple[Path, str]:
     """:func:`render_still` in a child process, EGL first, then OSMesa; returns (path, backend used).
 
-    ``agents`` is a JSON file of user agents (:func:`~motorsynergy.tasks.load_agents`) the child registers first.
+    ``options`` are :func:`render_still`'s keywords, passed on as they are (``width``, ``height``, ``steps``,
+    ``seed``, ``camera`` and the env's own keywords; JSON values). ``agents`` is a JSON file of user agents
+    (:func:`~motorsynergy.tasks.load_agents`) the child registers first.
     """
-    payload = {
-        "env_id": env_id,
-        "path": str(path),
-        "width": width,
-        "height": height,
-        "steps": steps,
-        "seed": seed,
-        "camera": camera,
-        "overrides": overrides or {},
-        "agents": str(agents) if agents else None,
-    }
+    payload = {"env_id": env_id, "path": str(path), "agents": str(agents) if agents else None, "options": options}
     backend = run_headless("motorsynergy.tasks.render", payload, timeout=timeout, where=str(path))
     return Path(path), backend
 
 
 def _still_job(args: dict[str, Any]) -> None:
-    if args.get("agents"):
+    if args["agents"]:
         from motorsynergy.tasks.registry import load_agents
 
         load_agents(args["agents"])
-    render_still(
-        args["env_id"],
-        args["path"],
-        width=args["width"],
-        height=args["height"],
-        steps=args["steps"],
-        seed=args["seed"],
-        camera=args.get("camera"),
-        **args["overrides"],
-    )
+    render_still(args["env_id"], args["path"], **args["options"])
 
 
 if __name__ == "__main__":
