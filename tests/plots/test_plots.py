@@ -261,11 +261,11 @@ def test_a_missing_column_names_it_and_the_command(tmp_path):
     run = root / "VA4dof-Energy0-v0" / "sac" / "seed-1"
     text = (run / "synergy.csv").read_text().replace("Surface Area", "Surface")
     (run / "synergy.csv").write_text(text)
-    with pytest.raises(MotorsynergyError, match=r"no column 'Surface Area'.*motorsynergy analyze"):
+    with pytest.raises(MotorsynergyError, match=r"synergy.csv: missing columns \['Surface Area'\].*analyze"):
         draw("learning-curves", groups_from([root]))
     progress = (run / "progress.csv").read_text().replace("train/return", "train/ret")
     (run / "progress.csv").write_text(progress)
-    with pytest.raises(MotorsynergyError, match=r"no column 'train/return'.*motorsynergy train"):
+    with pytest.raises(MotorsynergyError, match=r"progress.csv: missing columns \['train/return'\].*train"):
         draw("returns", groups_from([root]))
 
 

@@ -25,7 +25,7 @@ from matplotlib import cm, colors
 from matplotlib.figure import Figure
 from matplotlib.ticker import FuncFormatter
 
-from motorsynergy.errors import MotorsynergyError
+from motorsynergy.errors import MotorsynergyError, require_names
 from motorsynergy.plots.bands import draw_band
 from motorsynergy.plots.data import Group, Run, read_table, series_of
 from motorsynergy.plots.notes import add_note
@@ -341,12 +341,8 @@ def returns_curves(groups: Sequence[Group]) -> Figure:
             curves = []
             for r in s.runs:
                 table = r.progress
-                if column not in table:
-                    raise MotorsynergyError(
-                        f"progress.csv has no column {column!r}",
-                        where=str(r.path / "progress.csv"),
-                        fix=f"make it again with `motorsynergy train` (run folder {r.path})",
-                    )
+                require_names([column], list(table), kind="columns", where=str(r.path / "progress.csv"),
+                              fix=f"make it again with `motorsynergy train` (run folder {r.path})")
                 curves.append((table["env_steps"], table[column]))
             draw_band(ax, curves, label=s.label, color=color(i))
         ax.set_ylabel(label)

@@ -1,6 +1,6 @@
-"""Off the happy path, round 3 (docs/reliability.md): wrong types are one clear error, never a silent
-reinterpretation; the envs and synergy commands say what they mean once; plans refuse runs whose job files
-would collide."""
+"""Bad input to the commands (docs/reliability.md, 'Round 3 of the off-the-happy-path cases'): wrong types
+are one clear error, never a silent reinterpretation; the envs and synergy commands say what they mean once;
+plans refuse runs whose job files would collide."""
 
 from __future__ import annotations
 
