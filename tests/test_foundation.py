@@ -74,3 +74,19 @@ def test_atomic_directory_leaves_nothing_on_error(tmp_path):
     with atomic_directory(target) as tmp:
         (tmp / "full").write_text("y")
     assert (target / "full").read_text() == "y"
+
+
+def test_closest_names_hints_only_names_with_a_near_match():
+    from motorsynergy.errors import closest_names
+
+    options = ["energy_weight", "mass_scale", "joints"]
+    assert closest_names(["energy_weigth", "nonsense"], options) == " (closest: energy_weigth → energy_weight)"
+    assert closest_names(["nonsense"], options) == ""  # no empty hint lists in a message
+
+
+def test_require_names_lists_what_is_missing_and_what_is_there():
+    from motorsynergy.errors import require_names
+
+    require_names(["a"], ["a", "b"], kind="columns", where="t.csv", fix="x")
+    with pytest.raises(MotorsynergyError, match=r"t.csv: missing columns \['c'\]; found \['a', 'b'\] — fix: x"):
+        require_names(["a", "c"], ["a", "b"], kind="columns", where="t.csv", fix="x")

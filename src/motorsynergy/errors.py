@@ -10,7 +10,7 @@ from __future__ import annotations
 
 from collections.abc import Collection, Iterable
 
-__all__ = ["MotorsynergyError", "require_names"]
+__all__ = ["MotorsynergyError", "closest_names", "require_names"]
 
 
 class MotorsynergyError(ValueError):
@@ -38,3 +38,17 @@ def require_names(required: Iterable[str], found: Collection[str], *, kind: str,
     missing = [name for name in required if name not in found]
     if missing:
         raise MotorsynergyError(f"missing {kind} {missing}; found {list(found)}", where=where, fix=fix)
+
+
+def closest_names(unknown: Iterable[str], options: Iterable[str]) -> str:
+    """`` (closest: typo → name, other)`` for the unknown names that have near matches among ``options``.
+
+    Near means :func:`difflib.get_close_matches` (at most 3, similarity >= 0.5). Empty when no name has
+    one, so that a message never shows an empty list of hints.
+    """
+    import difflib
+
+    options = list(options)
+    pairs = [f"{name} → {', '.join(close)}" for name in unknown
+             if (close := difflib.get_close_matches(name, options, n=3, cutoff=0.5))]
+    return f" (closest: {'; '.join(pairs)})" if pairs else ""

@@ -50,7 +50,7 @@ from motorsynergy.bodies.cheetah import (
     half_cheetah,
 )
 from motorsynergy.bodies.walker import HUMANOID_JOINTS, WALKER_JOINTS, humanoid, walker2d
-from motorsynergy.errors import MotorsynergyError
+from motorsynergy.errors import MotorsynergyError, closest_names
 
 __all__ = [
     "ANT_JOINTS",
@@ -149,12 +149,9 @@ def build(
     accepted = set(inspect.signature(builder).parameters)
     unknown = sorted(set(params) - accepted)
     if unknown:
-        import difflib
-
         options = sorted(accepted | set(COMMON_PARAMETERS))
-        hints = {u: difflib.get_close_matches(u, options, n=2) for u in unknown}
         raise MotorsynergyError(
-            f"body {name!r} has no parameter(s) {unknown} (closest: {hints})",
+            f"body {name!r} has no parameter(s) {unknown}{closest_names(unknown, options)}",
             where=f"body {name}",
             fix=f"use parameters among {options}",
         )

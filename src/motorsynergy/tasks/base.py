@@ -21,7 +21,6 @@ Impure edge: an environment owns a ``mujoco.MjData`` that ``step`` mutates.
 
 from __future__ import annotations
 
-import difflib
 import inspect
 import math
 from collections.abc import Callable, Mapping
@@ -33,7 +32,7 @@ import mujoco
 import numpy as np
 
 from motorsynergy import bodies
-from motorsynergy.errors import MotorsynergyError
+from motorsynergy.errors import MotorsynergyError, closest_names
 from motorsynergy.infokeys import APPLIED_ACTION, ROOT_X_VELOCITY
 from motorsynergy.tasks import terms
 
@@ -229,9 +228,9 @@ class BodyEnv(gym.Env):
         if unknown:
             internal = {"env_id", "render_mode", "width", "height"}  # set by make and the renderer, not by users
             options = sorted((set(self.task_parameters()) | set(bodies.body_parameters(body))) - internal)
-            hints = {u: difflib.get_close_matches(u, options, n=3, cutoff=0.5) for u in unknown}
             raise MotorsynergyError(
-                f"unknown parameter(s) {unknown} for {type(self).__name__} with body {body!r} (closest: {hints})",
+                f"unknown parameter(s) {unknown} for {type(self).__name__} with body {body!r}"
+                f"{closest_names(unknown, options)}",
                 where=f"{type(self).__name__}(...)",
                 fix=f"use parameters among {options} (body parameters go in body_params=, or use tasks.make)",
             )

@@ -26,7 +26,7 @@ from typing import Any
 import gymnasium as gym
 
 from motorsynergy import bodies
-from motorsynergy.errors import MotorsynergyError
+from motorsynergy.errors import MotorsynergyError, closest_names
 from motorsynergy.tasks.ids import ID_TABLE, abbreviate
 
 __all__ = [
@@ -146,10 +146,9 @@ def split_parameters(family: str, params: dict[str, Any]) -> tuple[str | None, d
     if unknown:
         internal = ("body", "env_id", "render_mode", "width", "height")  # not for users
         options = sorted(set(body_keys) | {k for k in task_keys if k not in internal})
-        hints = {u: difflib.get_close_matches(u, options, n=3, cutoff=0.5) for u in unknown}
         raise MotorsynergyError(
-            f"unknown parameter(s) {unknown} for {cls.__name__} with body {body or cls.default_body!r} "
-            f"(closest: {hints})",
+            f"unknown parameter(s) {unknown} for {cls.__name__} with body {body or cls.default_body!r}"
+            f"{closest_names(unknown, options)}",
             where=f"{cls.__name__}(...)",
             fix=f"use parameters among {options}",
         )
