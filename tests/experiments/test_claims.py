@@ -17,7 +17,7 @@ from scipy import stats
 
 from motorsynergy.errors import MotorsynergyError
 from motorsynergy.experiments.claims import evaluate_claims
-from motorsynergy.experiments.claims_report import write_claims
+from motorsynergy.experiments.claims_report import claims_markdown, write_claims
 from motorsynergy.experiments.plan_file import load_plan
 from motorsynergy.synergy import stats as ms
 from motorsynergy.synergy.analysis import SYNERGY_COLUMNS
@@ -254,6 +254,8 @@ def test_a_correlation_through_too_few_checkpoints_is_nan_with_a_note(tmp_path):
     rise = _by_claim(evaluate_claims(plan, "s", tmp_path))["rise"]
     assert all(math.isnan(v.value) and "2 checkpoints < min_checkpoints = 5" in v.note for v in rise.sides[0])
     assert rise.verdict == "too few runs" and "NaN" in rise.reason
+    markdown = claims_markdown(plan, "s", evaluate_claims(plan, "s", tmp_path))
+    assert "rise: no value (2 checkpoints &lt; min_checkpoints = 5" in markdown  # never "yes" without a value
     table = {"Surface Area": np.array([1.0, 2.0]),
              **{k: np.array([1.0, 3.0]) for k in ("P", "PI", "E", "PP", "PPI")}}
     with pytest.warns(TooFewCheckpointsWarning):

@@ -116,8 +116,7 @@ def claims_markdown(plan: Plan, scale: str, tests: Sequence[ClaimTest]) -> str:
         for side in t.sides:
             for v in side:
                 entry = seen.setdefault((v.run, v.seed, v.folder), (v, []))
-                entry[1].append(f"{t.claim}: " + ("yes" if not v.failed else "no, " + "; ".join(v.failed))
-                                + (f" ({v.note.strip()})" if v.note else ""))
+                entry[1].append(f"{t.claim}: {_counts(v)}" + (f" ({v.note.strip()})" if v.note else ""))
     for (run, seed, _), (v, counts) in seen.items():
         target = f" ({v.target_speed:g})" if v.target_speed else ""
         lines.append(f"| {_esc(run)} | {seed} | {_fmt(v.speed)}{target} | {_fmt(v.rise)} | {_fmt(v.energy)} "
@@ -126,6 +125,13 @@ def claims_markdown(plan: Plan, scale: str, tests: Sequence[ClaimTest]) -> str:
     lines += ["", *[f"- **{_esc(name)}**: {_esc(claims[name].text)}"
                     for name in dict.fromkeys(t.claim for t in tests)], ""]
     return "\n".join(lines)
+
+
+def _counts(value: Any) -> str:
+    """Whether one run's value enters a claim's test: its preconditions, then whether it has a value at all."""
+    if value.failed:
+        return "no, " + "; ".join(value.failed)
+    return "yes" if math.isfinite(value.value) else "no value"
 
 
 def write_claims(plan: Plan, scale: str, results: str | Path) -> Path | None:
