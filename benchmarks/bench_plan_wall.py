@@ -11,7 +11,8 @@ jobs' status files):
   (training with its per-epoch evaluation), summed over the jobs and divided by N; the issue's target
   is wall <= 1.2 x this (start-up, compilation, collection, analysis and idle workers at the end are
   the rest);
-* wall and CPU time of the whole command (the workers' CPU included), and the machine.
+* wall and CPU time of the whole command (the workers' CPU included), its wall over the same training
+  time (the plan's finish, summary, report, figures and claims, counted too), and the machine.
 
     .venv/bin/python benchmarks/bench_plan_wall.py paper1 quick --jobs 2 --results /tmp/p1q --out FILE.json
 """
@@ -82,6 +83,8 @@ def main() -> None:
     out["training_s_per_worker"] = sum(training) / args.jobs
     out["wall_over_estimate"] = out["job_phase_wall_s"] / estimate
     out["wall_over_training"] = out["job_phase_wall_s"] / out["training_s_per_worker"]
+    if "command_wall_s" in out:  # the plan's whole wall time, its finish (summary, report, claims) included
+        out["command_over_training"] = out["command_wall_s"] / out["training_s_per_worker"]
     print(json.dumps(out, indent=1))
     if args.out:
         args.out.parent.mkdir(parents=True, exist_ok=True)
