@@ -53,6 +53,8 @@ def test_envs_unknown_id_exits_with_closest(capsys):
     assert main(["show", "HalfCheetah", "--set", "bogus=1", "-o", "x.png"]) == 2
     err = capsys.readouterr().err  # users see task and body parameters, not the plumbing
     assert "energy_weight" in err and not any(f"'{p}'" in err for p in ("args", "kwargs", "render_mode"))
+    assert main(["show", "HalfCheetah", "--set", "width=100", "-o", "x.png"]) == 2
+    assert "--set width=... is an option of the image" in capsys.readouterr().err
 
 
 def _read_png(path):
