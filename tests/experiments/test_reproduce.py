@@ -17,11 +17,12 @@ from pathlib import Path
 import pytest
 
 from motorsynergy.errors import MotorsynergyError
-from motorsynergy.experiments.cost import JobCost, _shape, job_cost, longest_first, plan_costs
+from motorsynergy.experiments.cost import JobCost, job_cost, learner_shape, plan_costs
 from motorsynergy.experiments.plan import SHIPPED_PLANS
 from motorsynergy.experiments.plan_file import load_plan
 from motorsynergy.experiments.progress import format_seconds
 from motorsynergy.experiments.reproduce import JobResult, Overview, reproduce, select_jobs
+from motorsynergy.experiments.schedule import longest_first
 
 ROOT = Path(__file__).resolve().parents[2]
 
@@ -247,7 +248,7 @@ def test_plan_prints_a_small_plans_time_in_minutes_and_seconds(tmp_path):
     assert f"about {format_seconds(sum(per_seed) / 2)} of jobs on this machine" in out
     assert "the last time here" not in out
     env = {**os.environ, "XDG_CACHE_HOME": str(tmp_path)}
-    subprocess.run([sys.executable, "-c", "from motorsynergy.experiments.cost import record_finish; "
+    subprocess.run([sys.executable, "-c", "from motorsynergy.experiments.schedule import record_finish; "
                     "record_finish('paper1-smoke', 37.0)"], check=True, env=env)
     argv = [sys.executable, "-m", "motorsynergy", "plan", "paper1", "--scale", "smoke", "--jobs", "2",
             "--no-measure"]
@@ -292,7 +293,7 @@ def test_longest_jobs_start_first_by_the_cached_speeds(tmp_path, monkeypatch):
     assert [j.label for j in longest_first(jobs)] == labels  # no cache: all 50 000 steps, plan order kept
     by_shape: dict[str, object] = {}
     for job in jobs:  # HC and HCheavy share one shape: the first job names it
-        by_shape.setdefault(json.dumps(_shape(job)), job)
+        by_shape.setdefault(json.dumps(learner_shape(job)), job)
     speeds = {"HC-TD3 seed 1": 900.0, "HC seed 1": 400.0, "FC seed 1": 100.0}
     cache = {}
     for key, job in by_shape.items():
@@ -319,7 +320,7 @@ def test_the_coordinator_starts_no_jax_backend():
     """Reading and costing a plan, and --jobs auto's cache lookup, must not start JAX's backend in the
     coordinator: on a GPU it would take most of the device's memory for the whole plan."""
     code = ("from motorsynergy.experiments.plan_file import load_plan\n"
-            "from motorsynergy.experiments.cost import longest_first\n"
+            "from motorsynergy.experiments.schedule import longest_first\n"
             "from motorsynergy.experiments.reproduce import check_plan_jobs\n"
             "jobs = load_plan('paper1').jobs('quick', 'results')\n"
             "check_plan_jobs(jobs); longest_first(jobs)\n"
@@ -601,3 +602,36 @@ def test_a_plan_at_a_scale_is_one_object_with_its_jobs_folder_groups_and_claims(
     assert all(d.is_relative_to(at.experiment) for d in at.run_dirs)
     with pytest.raises(MotorsynergyError, match="no scale"):
         plan.at("huge")
+
+
+def test_speeds_older_than_their_lifetime_are_measured_again(tmp_path, monkeypatch):
+    """The VM ran the same jobs 1.5 x faster hours later: old evidence is measured again, fresh evidence kept."""
+    import time as time_module
+
+    from motorsynergy.experiments import cost
+
+    monkeypatch.setenv("XDG_CACHE_HOME", str(tmp_path))
+    now = time_module.time()
+    old, fresh = now - cost.MAX_SPEED_AGE_S - 60, now - 60
+    assert cost.speed_age({"measured": old}) == pytest.approx(cost.MAX_SPEED_AGE_S + 60, abs=5)
+    recalibrated = {"measured": old, "observed": {"for": old, "recorded": fresh, "ratio": 1.2, "workers": 2}}
+    assert cost.speed_age(recalibrated) == pytest.approx(60, abs=5)  # a recent run's ratio renews it
+    other = {"measured": old, "observed": {"for": old - 1, "recorded": fresh}}
+    assert cost.speed_age(other) > cost.MAX_SPEED_AGE_S  # a ratio of another measurement does not
+    assert cost.speed_age({"train": 1.0}) is None
+
+    plan = load_plan("paper1")
+    jobs = plan.jobs("smoke", "results")
+    base = {"train": 200.0, "eval": 2000.0, "rollout": 5000.0, "startup": 5.0, "model": cost.SPEED_MODEL}
+    keys = sorted({cost.speed_key(j) for j in jobs})
+    cache = {key: {**base, "measured": old if i == 0 else fresh} for i, key in enumerate(keys)}
+    (tmp_path / "motorsynergy").mkdir()
+    (tmp_path / "motorsynergy" / "speeds.json").write_text(json.dumps(cache))
+    measured, reasons = [], []
+    monkeypatch.setattr(cost, "measure_speed", lambda job: measured.append(cost.speed_key(job)) or
+                        {**base, "train": 400.0, "measured": time_module.time()})
+    cost.plan_costs(plan, "smoke", measure=False)
+    assert measured == []  # --no-measure uses what is cached, however old
+    cost.plan_costs(plan, "smoke", on_measure=lambda job, why: reasons.append(why))
+    assert measured == [keys[0]] and reasons == ["the cached one is 6 h old"]
+    assert cost.read_cache()[keys[0]]["train"] == 400.0 and cost.read_cache()[keys[1]]["train"] == 200.0

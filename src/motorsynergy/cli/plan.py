@@ -34,8 +34,9 @@ def handle(args: argparse.Namespace) -> int:
     from motorsynergy.rollouts.dispatch import prefer_single_threaded_xla
 
     prefer_single_threaded_xla()  # the speed is measured as the jobs will run: single-threaded
-    from motorsynergy.experiments.cost import last_finish, plan_costs
+    from motorsynergy.experiments.cost import plan_costs
     from motorsynergy.experiments.plan_file import load_plan
+    from motorsynergy.experiments.schedule import last_finish
 
     plan = load_plan(args.plan)
     scales = [args.scale] if args.scale else list(plan.scales)
@@ -48,9 +49,9 @@ def handle(args: argparse.Namespace) -> int:
 
         check_plan_jobs(plan.jobs(scale, args.results))  # every stage's settings, before any cost
 
-        def measuring(job: object) -> None:
-            print(f"  (measuring the speed of {job.config.env_id} {job.config.algo} on this machine ...)",  # type: ignore[attr-defined]
-                  flush=True)
+        def measuring(job: object, why: str) -> None:
+            print(f"  (measuring the speed of {job.config.env_id} {job.config.algo} on this machine"  # type: ignore[attr-defined]
+                  f"{': ' + why if why else ''} ...)", flush=True)
 
         jobs, speedup = args.jobs, None
         if jobs == "auto":

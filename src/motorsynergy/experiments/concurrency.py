@@ -112,12 +112,12 @@ def choose_jobs(plan: Plan, scale: str, results: str = "results", *, measure: bo
                 runner: Runner | None = None) -> tuple[int, dict[str, Any] | None]:
     """``(jobs, measurement)`` for ``--jobs auto``: the cached or newly measured choice for the plan's
     first learner shape (the one most jobs share), or ``(usable cores, None)`` without a measurement."""
-    from motorsynergy.experiments.cost import _read_cache, _write_cache, speed_key
+    from motorsynergy.experiments.cost import read_cache, speed_key, write_cache
 
     jobs = plan.jobs(scale, results)
     job = jobs[0]
     key = "jobs:" + speed_key(job)
-    cache = _read_cache()
+    cache = read_cache()
     entry = cache.get(key)
     cores = usable_cores()
     if entry is None or entry.get("model") != JOBS_MODEL or entry.get("cores") != cores:
@@ -127,7 +127,7 @@ def choose_jobs(plan: Plan, scale: str, results: str = "results", *, measure: bo
             on_measure(job)
         entry = measure_concurrency(plan, job, cores, runner=runner)
         cache[key] = entry
-        _write_cache(cache)
+        write_cache(cache)
     return int(entry["best"]), entry
 
 

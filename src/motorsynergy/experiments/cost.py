@@ -28,6 +28,9 @@ One short measurement is at the mercy of a shared machine's drift (two processes
 other trained at 290 and 400 env-steps/s on the project's VM), so ``reproduce`` records, per shape, what
 its finished jobs really took over this estimate with N jobs side by side (:func:`record_observed`), and
 later estimates for N workers are multiplied by that ratio (:func:`observed_ratio`; ``JobCost.scaled_by``).
+Neither holds for long: the same VM ran the same jobs 1.5x faster in one session than hours before, with
+the same matmul rate (docs/benchmarks.md, section 11), so a shape whose newest evidence (its measurement,
+or the ratio recorded against it) is older than :data:`MAX_SPEED_AGE_S` is measured again.
 
 Disk of one job ≈ the checkpoints' learner states (parameters, target networks and Adam moments:
 about 6 copies of the parameters, float32) + one replay buffer (exact resume keeps the newest
@@ -51,8 +54,9 @@ from typing import Any
 
 from motorsynergy.experiments.plan import Job, Plan
 
-__all__ = ["JobCost", "cache_path", "cached_estimates", "cpu_model", "job_cost", "last_finish", "longest_first",
-           "measure_speed", "observed_ratio", "plan_costs", "record_finish", "record_observed", "speed_key"]
+__all__ = ["MAX_SPEED_AGE_S", "SPEED_MODEL", "JobCost", "cache_path", "cpu_model", "job_cost", "learner_shape",
+           "measure_speed", "observed_ratio", "plan_costs", "read_cache", "record_observed", "speed_age",
+           "speed_key", "write_cache"]
 
 #: Parameter copies in a checkpoint's learner state (online, target, two Adam moments, policy, slack).
 _PARAM_COPIES = 6
@@ -128,10 +132,10 @@ def speed_key(job: Job) -> str:
     The update is what costs (docs/training.md: arithmetic-bound), so envs of the same observation
     and action sizes share one measurement (the paper envs step 5-25 thousand times a second alone).
     """
-    return json.dumps([_machine(), *_shape(job)])
+    return json.dumps([_machine(), *learner_shape(job)])
 
 
-def _shape(job: Job) -> list[Any]:
+def learner_shape(job: Job) -> list[Any]:
     """The learner shape part of :func:`speed_key`: algorithm, widths, batch, precision, dims."""
     train = job.config.train
     algo_config = train.algo_config
@@ -140,14 +144,14 @@ def _shape(job: Job) -> list[Any]:
     return [train.algo, hidden, int(train.batch_size), dtype, *_dims(job)]
 
 
-def _read_cache() -> dict[str, Any]:
+def read_cache() -> dict[str, Any]:
     try:
         return json.loads(cache_path().read_text(encoding="utf-8"))
     except (OSError, ValueError):
         return {}
 
 
-def _write_cache(cache: dict[str, Any]) -> None:
+def write_cache(cache: dict[str, Any]) -> None:
     from motorsynergy.fileio import atomic_write_text
 
     path = cache_path()
@@ -158,6 +162,23 @@ def _write_cache(cache: dict[str, Any]) -> None:
 #: Version of the measured quantities; a cached entry of another version is measured again
 #: (3: ``process``, a job process's own start-up, is measured apart).
 SPEED_MODEL = 3
+
+#: Seconds a speed measurement, or the jobs' ratio recorded against it, speaks for this machine; older
+#: evidence is measured again by :func:`plan_costs` (the module's docstring says why).
+MAX_SPEED_AGE_S = 6 * 3600.0
+
+
+def speed_age(speed: dict[str, Any] | None) -> float | None:
+    """Seconds since the newest evidence of a cached speed: its measurement, or the ratio a ``reproduce``
+    recorded against that measurement; ``None`` for an entry without a time."""
+    if not isinstance(speed, dict) or not isinstance(speed.get("measured"), int | float):
+        return None
+    newest = float(speed["measured"])
+    observed = speed.get("observed")
+    if isinstance(observed, dict) and observed.get("for") == speed["measured"]:
+        newest = max(newest, float(observed.get("recorded") or newest))
+    return time.time() - newest
+
 
 #: What a job's process imports before its pipeline starts (measured by :func:`_process_start`).
 _WORKER_IMPORTS = ("import jax, motorsynergy.experiments.pipeline, motorsynergy.rl.sac.algorithm, "
@@ -278,7 +299,7 @@ def record_observed(results: Sequence[tuple[Job, float]], workers: int) -> dict[
     (up to 1.4x between two processes here), contention between the jobs and their evaluations. Returns
     the ratios by shape; nothing is written when no shape has a measurement.
     """
-    cache = _read_cache()
+    cache = read_cache()
     sums: dict[str, list[float]] = {}
     for job, seconds in results:
         key = speed_key(job)
@@ -297,7 +318,7 @@ def record_observed(results: Sequence[tuple[Job, float]], workers: int) -> dict[
         cache[key]["observed"] = {"ratio": ratios[key], "jobs": int(n), "workers": int(workers),
                                   "for": cache[key].get("measured"), "recorded": time.time()}
     if ratios:
-        _write_cache(cache)
+        write_cache(cache)
     return ratios
 
 
@@ -307,91 +328,38 @@ def _mlp_params(widths: Sequence[int]) -> int:
 
 def plan_costs(plan: Plan, scale: str, results: str | Path = "results", *, measure: bool = True,
                on_measure: Any = None, workers: int | None = None) -> list[JobCost]:
-    """The cost of every job of ``plan`` at ``scale``; measures each new learner shape once if ``measure``;
-    with ``workers``, scaled by what earlier jobs took that many at a time (:func:`observed_ratio`)."""
+    """The cost of every job of ``plan`` at ``scale``; with ``workers``, scaled by what earlier jobs took that
+    many at a time (:func:`observed_ratio`).
+
+    With ``measure``, each learner shape is measured if it has no cached speed, one of another
+    :data:`SPEED_MODEL`, or one older than :data:`MAX_SPEED_AGE_S` (:func:`speed_age`);
+    ``on_measure(job, why)`` is called first (``why``: "" for a new shape, else the reason).
+    """
     jobs = plan.jobs(scale, results)
-    cache = _read_cache()
+    cache = read_cache()
     changed = False
     speeds: dict[str, dict[str, float] | None] = {}
     for job in jobs:
         key = speed_key(job)
         if key in speeds:
             continue
-        stale = key in cache and cache[key].get("model") != SPEED_MODEL
-        if (key not in cache or stale) and measure:
+        why = _stale(cache.get(key)) if key in cache else ""
+        if (key not in cache or why) and measure:
             if on_measure is not None:
-                on_measure(job)
+                on_measure(job, why)
             cache[key] = measure_speed(job)
             changed = True
         speeds[key] = cache.get(key)  # with --no-measure an older measurement (no start-up) still counts
     if changed:
-        _write_cache(cache)
+        write_cache(cache)
     return [job_cost(job, speeds[speed_key(job)], workers) for job in jobs]
 
 
-def cached_estimates(jobs: Sequence[Job], workers: int | None = None) -> dict[str, float]:
-    """Each job's estimated seconds on one core (:func:`job_cost`) from the cached speeds alone, by label.
-
-    Nothing is measured, and JAX's backend is not started (the coordinator of ``reproduce`` must not
-    take GPU memory), so a shape's speed is the cached one of this CPU model and JAX version where
-    there is one, else any cached one. Jobs whose shape has no cached speed are left out.
-    """
-    speeds = _cached_speeds_by_shape()
-    costs = (job_cost(job, speeds.get(json.dumps(_shape(job))), workers) for job in jobs)
-    return {c.job.label: c.seconds for c in costs if c.seconds is not None}
-
-
-def _finish_key(experiment: str) -> str:
-    return json.dumps(["finish", cpu_model(), experiment])
-
-
-def record_finish(experiment: str, seconds: float) -> None:
-    """Cache how long the last finish (summary, report, figures, claims) of ``experiment`` took here."""
-    try:
-        cache = _read_cache()
-        cache[_finish_key(experiment)] = {"seconds": float(seconds), "recorded": time.time()}
-        _write_cache(cache)
-    except OSError:  # an unwritable cache costs the next plan this line, never the results
-        pass
-
-
-def last_finish(experiment: str) -> float | None:
-    """Seconds the last finish of ``experiment`` took on this CPU model, if ``reproduce`` recorded one."""
-    entry = _read_cache().get(_finish_key(experiment))
-    return float(entry["seconds"]) if isinstance(entry, dict) and "seconds" in entry else None
-
-
-def longest_first(jobs: Sequence[Job], estimates: dict[str, float] | None = None) -> list[Job]:
-    """``jobs`` in the order a pool of workers finishes soonest: the longest estimated first.
-
-    Greedy longest-processing-time scheduling: with the long jobs started first, the short ones
-    fill the gaps at the end, and no worker idles while one long job is left alone (on Paper 1's
-    quick plan, the FullCheetah jobs, about twice as long as the others, came last in plan order).
-    ``estimates`` default to :func:`cached_estimates`; a job without one is ranked by its env steps
-    at the slowest estimated rate (all by env steps when there is none). Equal estimates keep the
-    plan's order.
-    """
-    estimates = cached_estimates(jobs) if estimates is None else estimates
-    known = [estimates[j.label] / max(j.env_steps, 1) for j in jobs if j.label in estimates]
-    per_step = max(known) if known else 1.0
-    return sorted(jobs, key=lambda j: -estimates.get(j.label, j.env_steps * per_step))
-
-
-def _cached_speeds_by_shape() -> dict[str, dict[str, float]]:
-    """Cached speeds keyed by learner shape alone; this CPU model's and JAX version's win."""
-    from importlib.metadata import PackageNotFoundError, version
-
-    try:
-        here = f":{cpu_model()}:jax-{version('jax')}"
-    except PackageNotFoundError:
-        here = "\0"
-    entries = []
-    for key, speed in _read_cache().items():
-        try:
-            machine, *shape = json.loads(key)
-        except (ValueError, TypeError):
-            continue
-        if isinstance(speed, dict) and "train" in speed:
-            entries.append((str(machine).endswith(here), json.dumps(shape), speed))
-    # other machines' first, then this one's over them
-    return {shape: speed for _, shape, speed in sorted(entries, key=lambda e: e[0])}
+def _stale(speed: Any) -> str:
+    """Why a cached speed must be measured again ("" if it need not)."""
+    if not isinstance(speed, dict) or speed.get("model") != SPEED_MODEL:
+        return "the cached one is of an older cost model"
+    age = speed_age(speed)
+    if age is not None and age > MAX_SPEED_AGE_S:
+        return f"the cached one is {age / 3600:.0f} h old"
+    return ""

@@ -27,13 +27,7 @@ from pathlib import Path
 from typing import Any, TextIO
 
 from motorsynergy.errors import MotorsynergyError
-from motorsynergy.experiments.cost import (
-    cached_estimates,
-    longest_first,
-    record_finish,
-    record_observed,
-    speed_key,
-)
+from motorsynergy.experiments.cost import record_observed, speed_key
 from motorsynergy.experiments.executors.local import run_local, stop_workers
 from motorsynergy.experiments.jobs import (
     JOB_STAGES,
@@ -50,6 +44,7 @@ from motorsynergy.experiments.overview import Overview
 from motorsynergy.experiments.plan import Job, Plan, run_slug
 from motorsynergy.experiments.plan_file import load_plan
 from motorsynergy.experiments.progress import Progress
+from motorsynergy.experiments.schedule import cached_estimates, longest_first, record_finish
 
 __all__ = ["JOB_STAGES", "JobResult", "Overview", "ReproduceResult", "find_job", "finish_plan", "job_files",
            "job_fingerprint", "read_status", "reproduce", "run_job", "run_local", "select_jobs", "stop_workers"]
