@@ -605,7 +605,7 @@ def test_a_plan_at_a_scale_is_one_object_with_its_jobs_folder_groups_and_claims(
 
 
 def test_speeds_older_than_their_lifetime_are_measured_again(tmp_path, monkeypatch):
-    """The VM ran the same jobs 1.5 x faster hours later: old evidence is measured again, fresh evidence kept."""
+    """A day-old measurement is measured again, a fresh one kept unless --remeasure; plan says how old they are."""
     import time as time_module
 
     from motorsynergy.experiments import cost
@@ -633,5 +633,13 @@ def test_speeds_older_than_their_lifetime_are_measured_again(tmp_path, monkeypat
     cost.plan_costs(plan, "smoke", measure=False)
     assert measured == []  # --no-measure uses what is cached, however old
     cost.plan_costs(plan, "smoke", on_measure=lambda job, why: reasons.append(why))
-    assert measured == [keys[0]] and reasons == ["the cached one is 6 h old"]
+    assert measured == [keys[0]] and reasons == [f"the cached one is {cost.MAX_SPEED_AGE_S / 3600:.0f} h old"]
     assert cost.read_cache()[keys[0]]["train"] == 400.0 and cost.read_cache()[keys[1]]["train"] == 200.0
+    measured.clear()
+    reasons.clear()
+    cost.plan_costs(plan, "smoke", on_measure=lambda job, why: reasons.append(why), remeasure=True)
+    assert sorted(measured) == keys and set(reasons) == {"asked for (--remeasure)"}  # fresh ones too
+    out = subprocess.run([sys.executable, "-m", "motorsynergy", "plan", "paper1", "--scale", "smoke",
+                          "--no-measure"], capture_output=True, text=True, check=True,
+                         env={**os.environ, "XDG_CACHE_HOME": str(tmp_path)}).stdout
+    assert "speeds from " in out and "--remeasure measures them now" in out  # their age, always said

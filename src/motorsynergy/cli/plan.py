@@ -67,7 +67,7 @@ def handle(args: argparse.Namespace) -> int:
             if entry is not None:  # N jobs are not always N times as fast: use the measured aggregate
                 speedup = float(entry["rates"][str(jobs)]) / float(entry["rates"]["1"])
         costs = plan_costs(plan, scale, args.results, measure=not args.no_measure, on_measure=measuring,
-                           workers=int(jobs))
+                           workers=int(jobs), remeasure=args.remeasure)
         by_run: dict[str, list] = {}
         for cost in costs:
             by_run.setdefault(cost.job.run, []).append(cost)
@@ -102,14 +102,30 @@ def handle(args: argparse.Namespace) -> int:
                     if finish is not None else "then the summary, report, figures and claims")
             print(f"  CPU: {core_hours:.2f} core-hours; with --jobs {jobs}: about "
                   f"{_duration(sum(known) / parallel)} of jobs on this machine ({how}), {then}")
-        if args.gpu_speed:
-            gpu_seconds = sum(items[0].env_steps for items in by_run.values()) / args.gpu_speed
-            gpu = f"about {_duration(gpu_seconds)} at {args.gpu_speed:g} steps/s per vmapped process, runs in turn"
-        else:
-            gpu = "no GPU speed measured here (pass --gpu-speed; docs/benchmarks.md)"
-        print(f"  GPU, the seeds of each run vmapped in one process ({len(by_run)} processes): {gpu}")
+        _print_speed_age(costs)
+        _print_gpu(args.gpu_speed, by_run)
         _print_power(plan, scale)
     return 0
+
+
+def _print_speed_age(costs: list) -> None:
+    """How old the speeds behind the estimate are: this machine's speed drifts (docs/reproducing.md)."""
+    from motorsynergy.experiments.cost import read_cache, speed_age, speed_key
+
+    cache = read_cache()
+    ages = [age for age in (speed_age(cache.get(speed_key(c.job))) for c in costs) if age is not None]
+    if ages:
+        print(f"  speeds from {_duration(max(ages))} ago at the oldest (measurement, or the last reproduce's "
+              "jobs); a shared machine's speed drifts: --remeasure measures them now")
+
+
+def _print_gpu(gpu_speed: float | None, by_run: dict[str, list]) -> None:
+    if gpu_speed:
+        gpu_seconds = sum(items[0].env_steps for items in by_run.values()) / gpu_speed
+        gpu = f"about {_duration(gpu_seconds)} at {gpu_speed:g} steps/s per vmapped process, runs in turn"
+    else:
+        gpu = "no GPU speed measured here (pass --gpu-speed; docs/benchmarks.md)"
+    print(f"  GPU, the seeds of each run vmapped in one process ({len(by_run)} processes): {gpu}")
 
 
 def _print_power(plan: object, scale: str) -> None:
@@ -137,7 +153,11 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--jobs", type=jobs_argument, default=2,
                         help="processes side by side for the wall time (default 2), or 'auto': the number "
                         "measured fastest on this machine (measured once, then cached)")
-    parser.add_argument("--no-measure", action="store_true",
-                        help="do not measure speeds; use the cached ones only")
+    measuring = parser.add_mutually_exclusive_group()
+    measuring.add_argument("--remeasure", action="store_true",
+                           help="measure every learner shape's speed now, however recent the cached one "
+                           "(this VM's speed once moved 1.5x within 2 hours; docs/reproducing.md)")
+    measuring.add_argument("--no-measure", action="store_true",
+                           help="do not measure speeds; use the cached ones only, however old")
     parser.add_argument("--gpu-speed", type=float, default=None, metavar="STEPS_PER_S",
                         help="env-steps/s of one vmapped process on your GPU, for the GPU estimate")

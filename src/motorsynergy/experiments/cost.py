@@ -28,9 +28,11 @@ One short measurement is at the mercy of a shared machine's drift (two processes
 other trained at 290 and 400 env-steps/s on the project's VM), so ``reproduce`` records, per shape, what
 its finished jobs really took over this estimate with N jobs side by side (:func:`record_observed`), and
 later estimates for N workers are multiplied by that ratio (:func:`observed_ratio`; ``JobCost.scaled_by``).
-Neither holds for long: the same VM ran the same jobs 1.5x faster in one session than hours before, with
-the same matmul rate (docs/benchmarks.md, section 11), so a shape whose newest evidence (its measurement,
-or the ratio recorded against it) is older than :data:`MAX_SPEED_AGE_S` is measured again.
+Neither holds for long on a shared machine: the project's VM ran the same jobs 1.5x faster than 1.8 hours
+before, with the same matmul rate (docs/benchmarks.md, section 11), and a fresh measurement then predicted
+them within 1.18x. So ``plan`` prints how old its speeds are, measures them again on request
+(``--remeasure``), and on its own once the newest evidence of a shape (its measurement, or the ratio
+recorded against it) is older than :data:`MAX_SPEED_AGE_S`, a day.
 
 Disk of one job ≈ the checkpoints' learner states (parameters, target networks and Adam moments:
 about 6 copies of the parameters, float32) + one replay buffer (exact resume keeps the newest
@@ -163,9 +165,9 @@ def write_cache(cache: dict[str, Any]) -> None:
 #: (3: ``process``, a job process's own start-up, is measured apart).
 SPEED_MODEL = 3
 
-#: Seconds a speed measurement, or the jobs' ratio recorded against it, speaks for this machine; older
-#: evidence is measured again by :func:`plan_costs` (the module's docstring says why).
-MAX_SPEED_AGE_S = 6 * 3600.0
+#: Seconds after which :func:`plan_costs` measures a shape again by itself: a day. Drift within that time
+#: is the user's call (``plan --remeasure``); the module's docstring says why.
+MAX_SPEED_AGE_S = 24 * 3600.0
 
 
 def speed_age(speed: dict[str, Any] | None) -> float | None:
@@ -327,13 +329,13 @@ def _mlp_params(widths: Sequence[int]) -> int:
 
 
 def plan_costs(plan: Plan, scale: str, results: str | Path = "results", *, measure: bool = True,
-               on_measure: Any = None, workers: int | None = None) -> list[JobCost]:
+               on_measure: Any = None, workers: int | None = None, remeasure: bool = False) -> list[JobCost]:
     """The cost of every job of ``plan`` at ``scale``; with ``workers``, scaled by what earlier jobs took that
     many at a time (:func:`observed_ratio`).
 
     With ``measure``, each learner shape is measured if it has no cached speed, one of another
-    :data:`SPEED_MODEL`, or one older than :data:`MAX_SPEED_AGE_S` (:func:`speed_age`);
-    ``on_measure(job, why)`` is called first (``why``: "" for a new shape, else the reason).
+    :data:`SPEED_MODEL`, or one older than :data:`MAX_SPEED_AGE_S` (:func:`speed_age`), and every one with
+    ``remeasure``; ``on_measure(job, why)`` is called first (``why``: "" for a new shape, else the reason).
     """
     jobs = plan.jobs(scale, results)
     cache = read_cache()
@@ -343,7 +345,7 @@ def plan_costs(plan: Plan, scale: str, results: str | Path = "results", *, measu
         key = speed_key(job)
         if key in speeds:
             continue
-        why = _stale(cache.get(key)) if key in cache else ""
+        why = ("asked for (--remeasure)" if remeasure else _stale(cache.get(key))) if key in cache else ""
         if (key not in cache or why) and measure:
             if on_measure is not None:
                 on_measure(job, why)
