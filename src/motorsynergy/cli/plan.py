@@ -110,10 +110,7 @@ def handle(args: argparse.Namespace) -> int:
 
 def _print_speed_age(costs: list) -> None:
     """How old the speeds behind the estimate are: this machine's speed drifts (docs/reproducing.md)."""
-    from motorsynergy.experiments.cost import read_cache, speed_age, speed_key
-
-    cache = read_cache()
-    ages = [age for age in (speed_age(cache.get(speed_key(c.job))) for c in costs) if age is not None]
+    ages = [c.speed_age_s for c in costs if c.speed_age_s is not None]
     if ages:
         print(f"  speeds from {_duration(max(ages))} ago at the oldest (measurement, or the last reproduce's "
               "jobs); a shared machine's speed drifts: --remeasure measures them now")

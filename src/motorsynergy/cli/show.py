@@ -30,19 +30,19 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     add_agent_flags(parser)
 
 
-#: The still's own keywords (``render_still``'s): a ``--set`` of one of them is refused, not passed twice.
-_STILL_OPTIONS = {"width", "height", "steps", "seed", "camera"}
-
-
 def handle(args: argparse.Namespace) -> int:
+    import inspect
+
     from motorsynergy.errors import MotorsynergyError
     from motorsynergy.tasks import resolve
     from motorsynergy.tasks.camera import check_view
     from motorsynergy.tasks.media import check_image_path
-    from motorsynergy.tasks.render import render_still_headless
+    from motorsynergy.tasks.render import render_still, render_still_headless
 
     overrides = env_overrides(args)
-    clash = sorted(set(overrides) & _STILL_OPTIONS)
+    # the still's own keywords (render_still's): a --set of one of them is refused, not passed twice
+    own = {p.name for p in inspect.signature(render_still).parameters.values() if p.kind is p.KEYWORD_ONLY}
+    clash = sorted(set(overrides) & own)
     if clash:
         raise MotorsynergyError(f"--set {clash[0]}=... is an option of the image, not a parameter of the env",
                                 where="--set", fix=f"use --{clash[0]} instead")

@@ -78,6 +78,8 @@ class JobCost:
     scaled_by: float | None = None
     """The ratio ``seconds`` was multiplied by: what earlier jobs of this shape really took over this
     measurement's estimate, with as many jobs side by side (:func:`record_observed`); None if none."""
+    speed_age_s: float | None = None
+    """Seconds since the newest evidence of the speed behind ``seconds`` (:func:`speed_age`); None if unknown."""
 
 
 def cache_path() -> Path:
@@ -278,7 +280,7 @@ def job_cost(job: Job, speed: dict[str, Any] | None, workers: int | None = None)
     ratio = observed_ratio(speed, workers) if seconds is not None and workers is not None else None
     if ratio is not None:
         seconds *= ratio
-    return JobCost(job, env_steps, rollout_steps, checkpoints, seconds, int(disk), ratio)
+    return JobCost(job, env_steps, rollout_steps, checkpoints, seconds, int(disk), ratio, speed_age(speed))
 
 
 def observed_ratio(speed: dict[str, Any] | None, workers: int) -> float | None:
