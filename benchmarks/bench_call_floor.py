@@ -60,7 +60,7 @@ def measure_batch(hidden: int, batch: int, env_id: str) -> tuple[dict, object]:
     seeds = trainer.seed_batch
     sample = trainer.buffer.sample(trainer.rngs, batch)
     obs = np.zeros((1, trainer.spec.obs_dim), np.float32)
-    flops = float(seeds.step_fn.lower(seeds.state[0], type(sample)(*(x[0] for x in sample)), obs[0])
+    flops = float(seeds.step_fn.lower(seeds.state[0], sample[0], obs[0])
                   .compile().cost_analysis()["flops"])
 
     def call():

@@ -65,7 +65,9 @@ def measure(hidden: int, batch: int, steps: int, env_id: str) -> dict[str, float
     batch_np = trainer.buffer.sample(trainer.rngs, batch)
     obs = np.zeros((1, trainer.spec.obs_dim), np.float32)
     seeds = trainer.seed_batch
-    flops = float(seeds.step_fn.lower(seeds.state[0], type(batch_np)(*(x[0] for x in batch_np)), obs[0])
+    # seed 0's batch: one packed array now, a Batch of five arrays before (docs/benchmarks.md, section 12)
+    first = batch_np[0] if isinstance(batch_np, np.ndarray) else type(batch_np)(*(x[0] for x in batch_np))
+    flops = float(seeds.step_fn.lower(seeds.state[0], first, obs[0])
                   .compile().cost_analysis()["flops"])
     # the loop
     w, c = time.perf_counter(), time.process_time()

@@ -38,7 +38,8 @@ def test_round_trip_policy_and_learner(trained, tmp_path) -> None:
     assert (policy.env_id, policy.algo, policy.epoch, policy.act_dim) == ("Pendulum-v1", "sac", 2, 1)
     obs = np.random.default_rng(0).normal(size=(5, 3)).astype(np.float32)
     state = trained.states()[0]
-    np.testing.assert_array_equal(np.asarray(policy.act(obs)), np.asarray(trained.eval_fn(state, obs)))
+    np.testing.assert_array_equal(np.asarray(policy.act(obs)),
+                                  np.asarray(trained.eval_fn(trained.seed_batch.policy_of(state), obs)))
     np.testing.assert_allclose(policy.env_action(np.array([[1.0]])), [[2.0]])  # Pendulum bounds are [-2, 2]
     # a resumed trainer restores the learner state exactly
     other = Trainer(_config(run.parents[3], resume=True))

@@ -26,11 +26,12 @@ def test_the_device_ring_holds_and_samples_what_the_host_ring_does_through_a_wra
     np.testing.assert_array_equal(np.asarray(device.data), host.data)
     a = [np.random.default_rng(5), np.random.default_rng(6)]
     b = [np.random.default_rng(5), np.random.default_rng(6)]
-    for x, y in zip(host.sample(a, 16), device.sample(b, 16), strict=True):
-        np.testing.assert_array_equal(x, np.asarray(y))
-    for x, y in zip(host.sample_stacked(a, 4, 3), device.sample_stacked(b, 4, 3), strict=True):
-        assert x.shape[:3] == (2, 3, 4)
-        np.testing.assert_array_equal(x, np.asarray(y))
+    x, y = host.sample(a, 16), device.sample(b, 16)
+    assert x.shape == (2, 16, host.width) == y.shape
+    np.testing.assert_array_equal(x, np.asarray(y))
+    x, y = host.sample_stacked(a, 4, 3), device.sample_stacked(b, 4, 3)
+    assert x.shape == (2, 3, 4, host.width) == y.shape
+    np.testing.assert_array_equal(x, np.asarray(y))
     for name, value in host.state_arrays().items():
         np.testing.assert_array_equal(value, device.state_arrays()[name])
     restored = DeviceReplayBuffer(2, 7, 3, 2)

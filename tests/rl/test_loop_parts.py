@@ -11,7 +11,6 @@ import jax.numpy as jnp
 import numpy as np
 import pytest
 
-from motorsynergy.rl.common.buffer import Batch
 from motorsynergy.rl.common.envs import EnvShape
 from motorsynergy.rl.common.evaluate import evaluate
 from motorsynergy.rl.common.hoststate import HOST_RNG_STREAM, HostState
@@ -19,21 +18,22 @@ from motorsynergy.rl.common.seeds import LoopedSeeds, VmappedSeeds
 
 
 def _toy_functions():
-    """A 'learner' whose state is (w, key): update w += mean(batch.reward), act = w * obs + noise."""
+    """A 'learner' whose state is (w, key): update w += mean(reward) of a packed batch (reward in column 0),
+    metrics [w, 2w], act = w * obs + noise; it evaluates from w alone (``policy_of``)."""
 
-    def step_one(state, batch, obs):
+    def step_one(state, packed, obs):
         w, key = state
         key, k = jax.random.split(key)
-        w = w + jnp.mean(batch.reward)
-        return (w, key), {"w": w}, w * obs + jax.random.normal(k, obs.shape)
+        w = w + jnp.mean(packed[:, 0])
+        return (w, key), jnp.stack([w, 2 * w]), w * obs + jax.random.normal(k, obs.shape)
 
     def act_one(state, obs):
         w, key = state
         key, k = jax.random.split(key)
         return (w, key), w * obs + jax.random.normal(k, obs.shape)
 
-    def eval_one(state, obs):
-        return state[0] * obs
+    def eval_one(w, obs):
+        return w * obs
 
     return step_one, act_one, eval_one
 
@@ -41,12 +41,11 @@ def _toy_functions():
 def test_vmapped_and_looped_seeds_step_alike() -> None:
     n = 3
     states = [(jnp.float32(k), jax.random.PRNGKey(k)) for k in range(n)]
-    batches = [Batch(*(np.full((n, 4, *s), float(t + 1), np.float32) for s in ((2,), (2,), (), (2,), ())))
-               for t in range(3)]  # fmt: skip
+    batches = [np.full((n, 4, 3), float(t + 1), np.float32) for t in range(3)]  # (n_seeds, batch, width)
     obs = np.arange(n * 2, dtype=np.float32).reshape(n, 2)
     out = {}
     for cls in (VmappedSeeds, LoopedSeeds):
-        seeds = cls(n, *_toy_functions())
+        seeds = cls(n, *_toy_functions(), policy_of=lambda state: state[0])
         seeds.set_states(states)
         actions = [seeds.act(obs)]
         per_step = []
@@ -54,12 +53,17 @@ def test_vmapped_and_looped_seeds_step_alike() -> None:
             metrics, action = seeds.learn(batch, obs)
             per_step.append(metrics)
             actions.append(action)
-        out[cls] = (np.stack(actions), seeds.stack_metrics(per_step, ["w"])["w"], seeds.eval_actions(obs[:, None]),
+        stacked = seeds.stack_metrics(per_step, ["w", "w2"])
+        out[cls] = (np.stack(actions), stacked["w"], stacked["w2"], seeds.eval_actions(obs[:, None]),
                     [float(s[0]) for s in seeds.states()])  # fmt: skip
-    (a1, m1, e1, s1), (a2, m2, e2, s2) = out.values()
+    (a1, m1, d1, e1, s1), (a2, m2, d2, e2, s2) = out.values()
     np.testing.assert_allclose(a1, a2, rtol=1e-6)
     assert m1.shape == (3, n) and np.array_equal(m1, m2) and s1 == s2 == [k + 6.0 for k in range(n)]
+    np.testing.assert_array_equal(m1[:, 0], [1.0, 3.0, 6.0])  # w after each step, seed 0 (w starts at 0)
+    np.testing.assert_array_equal(d1, 2 * m1)  # metric columns keep their names
+    np.testing.assert_array_equal(d1, d2)
     np.testing.assert_array_equal(e1, e2)
+    np.testing.assert_allclose(e1[:, 0], np.array(s1)[:, None] * obs)  # evaluation from w alone
 
 
 def test_host_state_saves_and_restores_as_one() -> None:

@@ -34,15 +34,17 @@ def test_scanned_updates_equal_separate_updates(algo, config) -> None:
     algorithm = get_algorithm(algo)
     obs_dim, act_dim, k_updates, batch = 3, 1, 5, 16
     state = algorithm.init_state(config, obs_dim, act_dim, jax.random.PRNGKey(3))
-    fns = learner_functions(algorithm, config, act_dim)
+    fns = learner_functions(algorithm, config, obs_dim, act_dim)
     rng = np.random.default_rng(0)
     batches = Batch(rng.normal(size=(k_updates, batch, obs_dim)).astype(np.float32),
                     rng.uniform(-1, 1, (k_updates, batch, act_dim)).astype(np.float32),
                     rng.normal(size=(k_updates, batch)).astype(np.float32),
                     rng.normal(size=(k_updates, batch, obs_dim)).astype(np.float32),
                     (rng.uniform(size=(k_updates, batch)) < 0.1).astype(np.float32))
+    packed = np.concatenate([batches.obs, batches.action, batches.reward[..., None], batches.next_obs,
+                             batches.terminal[..., None]], axis=-1)  # the buffer's row layout
     obs = np.ones(obs_dim, np.float32)
-    scanned, metrics, action = jax.jit(fns["step_many_one"])(state, batches, obs)
+    scanned, metric_rows, action = jax.jit(fns["step_many_one"])(state, packed, obs)
 
     update = jax.jit(fns["update"])
     by_hand = state
@@ -59,10 +61,10 @@ def test_scanned_updates_equal_separate_updates(algo, config) -> None:
     for a, b in zip(jax.tree.leaves(scanned), jax.tree.leaves(by_hand), strict=True):
         np.testing.assert_allclose(np.asarray(a), np.asarray(b), rtol=1e-5, atol=1e-6)
     np.testing.assert_allclose(np.asarray(action), np.asarray(expected_action), rtol=1e-5, atol=1e-6)
-    for name in metrics:
-        assert metrics[name].shape == (k_updates,)
+    assert metric_rows.shape == (k_updates, len(losses[0]))
+    for i, name in enumerate(sorted(losses[0])):  # the metric vector's columns, in sorted name order
         by_hand_metric = [float(m[name]) for m in losses]
-        np.testing.assert_allclose(np.asarray(metrics[name]), by_hand_metric, rtol=1e-5, atol=1e-6)
+        np.testing.assert_allclose(np.asarray(metric_rows[:, i]), by_hand_metric, rtol=1e-5, atol=1e-6)
     assert not np.allclose(np.asarray(jax.tree.leaves(scanned)[0]), np.asarray(jax.tree.leaves(state)[0]))
 
 

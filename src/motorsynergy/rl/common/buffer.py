@@ -7,9 +7,11 @@ insert in lock-step, so they share ``pointer`` and ``size``; each seed samples i
 own generator.
 
 Each transition is one float32 row ``[obs | action | reward | next_obs | terminal]`` of
-:attr:`ReplayBuffer.width` values, so a batch is **one** gather (:meth:`ReplayBuffer.sample_packed`) instead
-of five, split into the five arrays of a :class:`Batch` by :func:`unpack_batch`. The fields stay readable
-as views (``buffer.obs``, ...), and a checkpoint stores them by name, as before.
+:attr:`ReplayBuffer.width` values, so a batch is **one** gather (:meth:`ReplayBuffer.sample`) instead of
+five, and it reaches the learner as that one array: the jitted learning call splits it into the five
+arrays of a :class:`Batch` itself (:func:`unpack_batch`), which saves four host-to-device transfers per
+step and gives the same numbers bit for bit (docs/benchmarks.md, section 12). The fields stay readable as
+views (``buffer.obs``, ...), and a checkpoint stores them by name, as before.
 """
 
 from __future__ import annotations
@@ -102,27 +104,21 @@ class ReplayBuffer:
         """``(n_seeds, batch_size)`` row indices, uniform with replacement, seed ``k`` drawing from ``rngs[k]``."""
         return np.stack([rng.integers(0, self.size, batch_size) for rng in rngs])
 
-    def sample_packed(self, rngs: list[np.random.Generator], batch_size: int, extra_rows: int = 0) -> np.ndarray:
-        """``(n_seeds, batch_size + extra_rows, width)`` packed rows; the extra rows are left for the caller."""
+    def sample(self, rngs: list[np.random.Generator], batch_size: int) -> np.ndarray:
+        """``batch_size`` packed rows per seed, ``(n_seeds, batch_size, width)``, seed ``k`` drawing its row
+        indices from ``rngs[k]`` (one gather; :func:`unpack_batch` gives the fields)."""
         idx = self.sample_indices(rngs, batch_size)
-        out = np.empty((self.n_seeds, batch_size + extra_rows, self.width), np.float32)
+        out = np.empty((self.n_seeds, batch_size, self.width), np.float32)
         if self.n_seeds == 1:  # one gather straight into the output ('clip': no buffering; indices are valid)
-            np.take(self.data[0], idx[0], axis=0, out=out[0, :batch_size], mode="clip")
+            np.take(self.data[0], idx[0], axis=0, out=out[0], mode="clip")
         else:
-            out[:, :batch_size] = self.data[self._rows, idx]
+            out[:] = self.data[self._rows, idx]
         return out
 
-    def sample(self, rngs: list[np.random.Generator], batch_size: int) -> Batch:
-        """``batch_size`` rows per seed as a :class:`Batch` of contiguous numpy arrays (one gather, then five
-        slices copied: the learner's jitted step takes them as five arrays, its numbers depend on that)."""
-        packed = unpack_batch(self.sample_packed(rngs, batch_size), self.obs_dim, self.act_dim)
-        return Batch(*(np.ascontiguousarray(x) for x in packed))
-
-    def sample_stacked(self, rngs: list[np.random.Generator], batch_size: int, k: int) -> Batch:
-        """``k`` batches per seed stacked on axis 1, ``(n_seeds, k, batch, ...)``: the input of K scanned updates
-        (drawn in the order of ``k`` calls of :meth:`sample`)."""
-        batches = [self.sample(rngs, batch_size) for _ in range(k)]
-        return Batch(*(np.stack(field, axis=1) for field in zip(*batches, strict=True)))
+    def sample_stacked(self, rngs: list[np.random.Generator], batch_size: int, k: int) -> np.ndarray:
+        """``k`` batches per seed stacked on axis 1, ``(n_seeds, k, batch, width)``: the input of K scanned
+        updates (drawn in the order of ``k`` calls of :meth:`sample`)."""
+        return np.stack([self.sample(rngs, batch_size) for _ in range(k)], axis=1)
 
     # -- checkpointing -------------------------------------------------------------------------
     def state_arrays(self) -> dict[str, np.ndarray]:

@@ -20,7 +20,7 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
-from motorsynergy.rl.common.buffer import Batch, ReplayBuffer, unpack_batch
+from motorsynergy.rl.common.buffer import ReplayBuffer
 
 __all__ = ["DeviceReplayBuffer", "make_buffer", "wants_device_buffer"]
 
@@ -48,11 +48,10 @@ class DeviceReplayBuffer(ReplayBuffer):
         self.capacity = int(capacity)
         self.data = jnp.zeros((self.n_seeds, self.capacity, self.width), jnp.float32)
         self._insert = jax.jit(_insert, donate_argnums=0)
-        obs_dim, act_dim, rows = self.obs_dim, self.act_dim, jnp.arange(self.n_seeds)
+        rows = jnp.arange(self.n_seeds)
 
-        def gather(data: jax.Array, idx: jax.Array) -> Batch:
-            picked = data[rows.reshape((-1,) + (1,) * (idx.ndim - 1)), idx]  # (n_seeds, ..., batch, width)
-            return unpack_batch(picked, obs_dim, act_dim)
+        def gather(data: jax.Array, idx: jax.Array) -> jax.Array:
+            return data[rows.reshape((-1,) + (1,) * (idx.ndim - 1)), idx]  # (n_seeds, ..., batch, width)
 
         self._gather = jax.jit(gather)
 
@@ -72,15 +71,13 @@ class DeviceReplayBuffer(ReplayBuffer):
         self.pointer = (self.pointer + 1) % self.capacity
         self.size = min(self.size + 1, self.capacity)
 
-    def sample_packed(self, rngs: list[np.random.Generator], batch_size: int, extra_rows: int = 0) -> np.ndarray:
-        raise NotImplementedError("the device buffer gathers on the device: use sample()")
-
-    def sample(self, rngs: list[np.random.Generator], batch_size: int) -> Batch:
-        """``batch_size`` rows per seed as a :class:`Batch` of device arrays (indices drawn on the host)."""
+    def sample(self, rngs: list[np.random.Generator], batch_size: int) -> jax.Array:
+        """``batch_size`` packed rows per seed, ``(n_seeds, batch, width)``, gathered on the device (indices
+        drawn on the host)."""
         return self._gather(self.data, self.sample_indices(rngs, batch_size))
 
-    def sample_stacked(self, rngs: list[np.random.Generator], batch_size: int, k: int) -> Batch:
-        """``k`` batches per seed, ``(n_seeds, k, batch, ...)``, in one gather."""
+    def sample_stacked(self, rngs: list[np.random.Generator], batch_size: int, k: int) -> jax.Array:
+        """``k`` batches per seed, ``(n_seeds, k, batch, width)``, in one gather."""
         idx = np.stack([self.sample_indices(rngs, batch_size) for _ in range(k)], axis=1)
         return self._gather(self.data, idx)
 

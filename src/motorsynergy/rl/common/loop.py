@@ -37,7 +37,7 @@ import numpy as np
 from motorsynergy.errors import MotorsynergyError
 from motorsynergy.fileio import folder_lock
 from motorsynergy.rl.common import checkpointing
-from motorsynergy.rl.common.buffer import Batch
+from motorsynergy.rl.common.buffer import Batch, unpack_batch
 from motorsynergy.rl.common.checkpoint import list_checkpoints, versions
 from motorsynergy.rl.common.collector import TRAIN_STREAM, Collector
 from motorsynergy.rl.common.config import TrainConfig, config_to_dict
@@ -70,29 +70,38 @@ def _host_field(name: str) -> property:
                     doc=f"``self.host.{name}``")
 
 
-def learner_functions(algorithm: Algorithm, algo_config: Any, act_dim: int) -> dict[str, Callable]:
+def learner_functions(algorithm: Algorithm, algo_config: Any, obs_dim: int, act_dim: int) -> dict[str, Callable]:
     """The per-seed functions a :class:`SeedBatch` jits, built from the algorithm's pure parts.
 
-    ``step_one``: one update, then the next exploration action (keys split inside, from the state's key);
-    ``step_many_one``: K updates scanned over batches with a leading K axis, then the next action;
-    ``act_one``: an exploration action; ``eval_one``: deterministic actions.
+    ``step_one``: one update on a packed batch, then the next exploration action (keys split inside, from
+    the state's key); ``step_many_one``: K updates scanned over packed batches with a leading K axis, then
+    the next action; ``act_one``: an exploration action; ``eval_one``: deterministic actions from the
+    policy's parameters (``policy_of(state)``); ``update``: the algorithm's own ``(state, Batch, key)``.
+
+    A packed batch is the replay buffer's rows ``(batch, width)``, split here into a :class:`Batch`; the
+    metrics leave as one vector in sorted name order (:func:`metric_vector`). Both keep a call to few
+    device buffers (module docstring of :mod:`motorsynergy.rl.common.seeds`).
     """
     update = algorithm.make_update(algo_config, act_dim)
     explore = algorithm.make_explore(algo_config, act_dim)
     policy_apply, _ = algorithm.make_policy_apply(algo_config, act_dim)
     field = algorithm.policy_field
 
-    def step_one(state: Any, batch: Batch, obs: jax.Array) -> tuple[Any, dict, jax.Array]:
+    def batch_of(packed: jax.Array) -> Batch:
+        return unpack_batch(packed, obs_dim, act_dim)
+
+    def step_one(state: Any, packed: jax.Array, obs: jax.Array) -> tuple[Any, jax.Array, jax.Array]:
         key, k_update, k_act = jax.random.split(state.key, 3)
-        state, metrics = update(state.replace(key=key), batch, k_update)
-        return state, metrics, explore(state, obs[None], k_act)[0]
+        state, metrics = update(state.replace(key=key), batch_of(packed), k_update)
+        return state, metric_vector(metrics), explore(state, obs[None], k_act)[0]
 
-    def step_many_one(state: Any, batches: Batch, obs: jax.Array) -> tuple[Any, dict, jax.Array]:
-        def one(state: Any, batch: Batch) -> tuple[Any, dict]:
+    def step_many_one(state: Any, packed: jax.Array, obs: jax.Array) -> tuple[Any, jax.Array, jax.Array]:
+        def one(state: Any, rows: jax.Array) -> tuple[Any, jax.Array]:
             key, k_update = jax.random.split(state.key)
-            return update(state.replace(key=key), batch, k_update)
+            state, metrics = update(state.replace(key=key), batch_of(rows), k_update)
+            return state, metric_vector(metrics)
 
-        state, metrics = jax.lax.scan(one, state, batches)
+        state, metrics = jax.lax.scan(one, state, packed)
         key, k_act = jax.random.split(state.key)
         state = state.replace(key=key)
         return state, metrics, explore(state, obs[None], k_act)[0]
@@ -102,11 +111,13 @@ def learner_functions(algorithm: Algorithm, algo_config: Any, act_dim: int) -> d
         state = state.replace(key=key)
         return state, explore(state, obs[None], k_act)[0]
 
-    def eval_one(state: Any, obs: jax.Array) -> jax.Array:
-        return policy_apply(getattr(state, field), obs)
+    return {"step_one": step_one, "step_many_one": step_many_one, "act_one": act_one, "eval_one": policy_apply,
+            "policy_of": lambda state: getattr(state, field), "update": update}
 
-    return {"step_one": step_one, "step_many_one": step_many_one, "act_one": act_one, "eval_one": eval_one,
-            "update": update}
+
+def metric_vector(metrics: dict[str, jax.Array]) -> jax.Array:
+    """An update's scalar metrics as one vector, in sorted name order (one output buffer, not one each)."""
+    return jnp.stack([metrics[name] for name in sorted(metrics)])
 
 
 class Trainer:
@@ -154,10 +165,10 @@ class Trainer:
         obs_dim, act_dim = self.spec.obs_dim, self.spec.act_dim
         states = [init(algo_config, obs_dim, act_dim, jax.random.PRNGKey(s)) for s in self.seeds]
         self._template = states[0]
-        functions = learner_functions(self.algorithm, algo_config, self.spec.act_dim)
+        functions = learner_functions(self.algorithm, algo_config, obs_dim, act_dim)
         self.seed_batch: SeedBatch = seed_batch(config.seed_batching)(
             len(self.seeds), functions["step_one"], functions["act_one"], functions["eval_one"],
-            functions["step_many_one"])
+            functions["step_many_one"], functions["policy_of"])
         self.seed_batch.set_states(states)
         self.metric_names = self._metric_names(functions["update"])
         self.logs = [ProgressLog(run / "progress.csv", self.metric_names) for run in self.runs]
@@ -168,7 +179,7 @@ class Trainer:
     def _metric_names(self, update: Callable) -> list[str]:
         dummy = Batch(*(np.zeros((1, *shape), np.float32) for shape in (
             (self.spec.obs_dim,), (self.spec.act_dim,), (), (self.spec.obs_dim,), ())))
-        return sorted(jax.eval_shape(update, self._template, dummy, jax.random.PRNGKey(0))[1])
+        return sorted(jax.eval_shape(update, self._template, dummy, jax.random.PRNGKey(0))[1])  # = metric_vector
 
     # -- host state (HostState) ---------------------------------------------------------------
     epoch = _host_field("epoch")

@@ -10,12 +10,19 @@ Two ways to hold N independent learner states (each seed equals its own single-s
 The training loop only calls the methods of :class:`SeedBatch`; which class holds the states is decided once,
 by :func:`seed_batch`.
 
+What a learning call takes and returns is kept to few device buffers, because at small networks each
+buffer costs more than its arithmetic (docs/benchmarks.md, sections 6 and 12): the batch arrives as **one**
+packed array ``(batch, width)`` (the buffer's own rows, split inside the jit), the metrics leave as **one**
+vector ``(n_metrics,)`` (columns in sorted name order), and evaluation passes only the policy's parameters,
+not the whole learner state. At the shipped scales' learner shapes (64x64 with batch 128, 256x256 with
+batch 256) this gives the numbers of five separate batch arrays bit for bit (``scripts/learner_fingerprint.py``
+on every body of the plans); at 8x8 with batch 32 (the smoke scale), XLA fuses the split into its small
+matrix products and the numbers move by one ulp (docs/benchmarks.md, section 12). The learner state itself
+stays one buffer per leaf: packed into three flat buffers it moves the numbers at every width.
+
 The metrics of each step stay on the device until :meth:`SeedBatch.stack_metrics` stacks an epoch's of them
 in one jitted call and reads them once (reading them step by step cost 94-152 µs per env step on a 2-core
-CPU: docs/benchmarks.md, 'Per-call overhead'). The learning call itself keeps its exact signature
-(state, five batch arrays, observation): any other layout of its inputs, a packed batch or a packed
-state, lets XLA fuse the update differently, and its numbers move by one ulp, which a chaotic training
-run then turns into another learning curve.
+CPU: docs/benchmarks.md, 'Per-call overhead').
 """
 
 from __future__ import annotations
@@ -27,38 +34,40 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
-from motorsynergy.rl.common.buffer import Batch
-
 __all__ = ["LoopedSeeds", "SeedBatch", "VmappedSeeds", "seed_batch"]
 
-#: ``step_one(state, batch, obs) -> (state, metrics, action)``: one update, then the next exploration action.
-StepOne = Callable[[Any, Batch, jax.Array], tuple[Any, dict, jax.Array]]
+#: ``step_one(state, packed_batch, obs) -> (state, metrics, action)``: one update on a packed batch
+#: ``(batch, width)``, then the next exploration action; ``metrics`` is one ``(n_metrics,)`` vector.
+StepOne = Callable[[Any, jax.Array, jax.Array], tuple[Any, jax.Array, jax.Array]]
 #: ``act_one(state, obs) -> (state, action)``: one exploration action.
 ActOne = Callable[[Any, jax.Array], tuple[Any, jax.Array]]
-#: ``eval_one(state, obs) -> actions``: deterministic actions of a batch of observations.
+#: ``eval_one(policy_params, obs) -> actions``: deterministic actions of a batch of observations.
 EvalOne = Callable[[Any, jax.Array], jax.Array]
-#: ``step_many_one(state, batches, obs) -> (state, metrics, action)``: K scanned updates (batches with a
-#: leading K axis, metrics K long), then the next exploration action.
-StepManyOne = Callable[[Any, Batch, jax.Array], tuple[Any, dict, jax.Array]]
+#: ``step_many_one(state, packed_batches, obs) -> (state, metrics, action)``: K scanned updates (packed
+#: batches ``(K, batch, width)``, metrics ``(K, n_metrics)``), then the next exploration action.
+StepManyOne = Callable[[Any, jax.Array, jax.Array], tuple[Any, jax.Array, jax.Array]]
+#: ``policy_of(state) -> policy_params``: the part of a learner state that acts (a field, no computation).
+PolicyOf = Callable[[Any], Any]
 
 
 class SeedBatch:
     """N learner states and the jitted per-seed functions that step them (see the module docstring).
 
-    Attributes ``step_fn``, ``act_fn`` and ``eval_fn`` are the jitted functions (vmapped or per seed).
+    Attributes ``step_fn``, ``act_fn`` and ``eval_fn`` are the jitted functions (vmapped or per seed);
+    ``eval_fn`` takes ``policy_of(state)``, the policy's parameters alone.
     """
 
     def __init__(self, n_seeds: int, step_one: StepOne, act_one: ActOne, eval_one: EvalOne,
-                 step_many_one: StepManyOne | None = None) -> None:
+                 step_many_one: StepManyOne | None = None, policy_of: PolicyOf | None = None) -> None:
         self.n_seeds = int(n_seeds)
+        self.policy_of: PolicyOf = policy_of if policy_of is not None else (lambda state: state)
         self.step_fn, self.act_fn, self.eval_fn = self._jit(step_one, act_one, eval_one)
         self.step_many_fn = self._jit_many(step_many_one) if step_many_one is not None else None
         self.state: Any = None
-        #: ``[step][name] -> array`` stacked to ``{name: (steps, ...)}`` on the device, in one call
-        self._stack = jax.jit(lambda steps: {name: jnp.stack([m[name] for m in steps]) for name in steps[0]})
-        #: ``[call][name] -> (K, ...)`` joined to ``{name: (calls * K, ...)}`` (K updates per call)
-        self._concat = jax.jit(lambda calls: {name: jnp.concatenate([m[name] for m in calls])
-                                              for name in calls[0]})
+        #: ``[step] -> (..., n_metrics)`` stacked to ``(steps, ..., n_metrics)`` on the device, in one call
+        self._stack = jax.jit(jnp.stack)
+        #: ``[call] -> (K, ..., n_metrics)`` joined to ``(calls * K, ..., n_metrics)`` (K updates per call)
+        self._concat = jax.jit(jnp.concatenate)
 
     def _jit_many(self, step_many_one: StepManyOne) -> Any:
         raise NotImplementedError
@@ -82,19 +91,20 @@ class SeedBatch:
         """One exploration action per seed, (n_seeds, act_dim)."""
         raise NotImplementedError
 
-    def learn(self, batch: Batch, obs: np.ndarray) -> tuple[Any, np.ndarray]:
-        """One update per seed on its batch, then its next exploration action: (metrics, actions)."""
+    def learn(self, batch: Any, obs: np.ndarray) -> tuple[Any, np.ndarray]:
+        """One update per seed on its packed batch (``(n_seeds, batch, width)``), then its next exploration
+        action: (metrics, actions)."""
         raise NotImplementedError
 
-    def learn_many(self, batches: Batch, obs: np.ndarray) -> tuple[Any, np.ndarray]:
-        """K updates per seed in one call (``batches``: ``(n_seeds, K, batch, ...)``), then the next
+    def learn_many(self, batches: Any, obs: np.ndarray) -> tuple[Any, np.ndarray]:
+        """K updates per seed in one call (``batches``: ``(n_seeds, K, batch, width)``), then the next
         exploration actions: (metrics with a leading K axis, actions)."""
         raise NotImplementedError
 
     def stack_metrics(self, per_step: list[Any], names: Sequence[str],
                       blocks: bool = False) -> dict[str, np.ndarray]:
-        """``{name: (n_steps, n_seeds)}`` from the metrics of :meth:`learn` (one entry per step) or, with
-        ``blocks``, of :meth:`learn_many` (one K-long entry per call)."""
+        """``{name: (n_steps, n_seeds)}`` from the metric vectors of :meth:`learn` (one entry per step) or,
+        with ``blocks``, of :meth:`learn_many` (one K-long entry per call); ``names[i]`` is column ``i``."""
         raise NotImplementedError
 
     def eval_actions(self, obs: np.ndarray) -> np.ndarray:
@@ -112,9 +122,9 @@ class VmappedSeeds(SeedBatch):
     def _jit_many(self, step_many_one: StepManyOne) -> Any:
         many = jax.vmap(step_many_one)
 
-        def step_many(state: Any, batches: Batch, obs: jax.Array) -> tuple[Any, dict, jax.Array]:
-            state, metrics, action = many(state, batches, obs)
-            return state, jax.tree.map(lambda m: m.T, metrics), action  # (K, n_seeds), as stack_metrics joins
+        def step_many(state: Any, batches: jax.Array, obs: jax.Array) -> tuple[Any, jax.Array, jax.Array]:
+            state, metrics, action = many(state, batches, obs)  # metrics (n_seeds, K, n_metrics)
+            return state, jnp.swapaxes(metrics, 0, 1), action  # (K, n_seeds, n_metrics), as stack_metrics joins
 
         return jax.jit(step_many, donate_argnums=0)
 
@@ -129,11 +139,11 @@ class VmappedSeeds(SeedBatch):
         self.state, action = self.act_fn(self.state, obs)
         return np.asarray(action)
 
-    def learn(self, batch: Batch, obs: np.ndarray) -> tuple[Any, np.ndarray]:
+    def learn(self, batch: Any, obs: np.ndarray) -> tuple[Any, np.ndarray]:
         self.state, metrics, action = self.step_fn(self.state, batch, obs)
         return metrics, np.asarray(action)
 
-    def learn_many(self, batches: Batch, obs: np.ndarray) -> tuple[Any, np.ndarray]:
+    def learn_many(self, batches: Any, obs: np.ndarray) -> tuple[Any, np.ndarray]:
         self.state, metrics, action = self.step_many_fn(self.state, batches, obs)
         return metrics, np.asarray(action)
 
@@ -141,11 +151,11 @@ class VmappedSeeds(SeedBatch):
                       blocks: bool = False) -> dict[str, np.ndarray]:
         if not per_step:
             return {name: np.zeros((0, self.n_seeds), np.float32) for name in names}
-        host = jax.device_get((self._concat if blocks else self._stack)(per_step))  # (steps, n_seeds) each
-        return {name: np.asarray(host[name]) for name in names}
+        host = np.asarray((self._concat if blocks else self._stack)(per_step))  # (steps, n_seeds, n_metrics)
+        return {name: host[..., i] for i, name in enumerate(names)}
 
     def eval_actions(self, obs: np.ndarray) -> np.ndarray:
-        return np.asarray(self.eval_fn(self.state, obs))
+        return np.asarray(self.eval_fn(self.policy_of(self.state), obs))
 
 
 class LoopedSeeds(SeedBatch):
@@ -168,13 +178,13 @@ class LoopedSeeds(SeedBatch):
         self.state = [o[0] for o in out]
         return np.stack([np.asarray(o[1]) for o in out])
 
-    def learn(self, batch: Batch, obs: np.ndarray) -> tuple[Any, np.ndarray]:
-        out = [self.step_fn(st, Batch(*(x[k] for x in batch)), obs[k]) for k, st in enumerate(self.state)]
+    def learn(self, batch: Any, obs: np.ndarray) -> tuple[Any, np.ndarray]:
+        out = [self.step_fn(st, batch[k], obs[k]) for k, st in enumerate(self.state)]
         self.state = [o[0] for o in out]
         return [o[1] for o in out], np.stack([np.asarray(o[2]) for o in out])
 
-    def learn_many(self, batches: Batch, obs: np.ndarray) -> tuple[Any, np.ndarray]:
-        out = [self.step_many_fn(st, Batch(*(x[k] for x in batches)), obs[k]) for k, st in enumerate(self.state)]
+    def learn_many(self, batches: Any, obs: np.ndarray) -> tuple[Any, np.ndarray]:
+        out = [self.step_many_fn(st, batches[k], obs[k]) for k, st in enumerate(self.state)]
         self.state = [o[0] for o in out]
         return [o[1] for o in out], np.stack([np.asarray(o[2]) for o in out])
 
@@ -183,11 +193,12 @@ class LoopedSeeds(SeedBatch):
         if not per_step:
             return {name: np.zeros((0, self.n_seeds), np.float32) for name in names}
         join = self._concat if blocks else self._stack
-        per_seed = [jax.device_get(join([m[k] for m in per_step])) for k in range(self.n_seeds)]
-        return {name: np.stack([np.asarray(p[name]) for p in per_seed], axis=1) for name in names}
+        host = np.stack([np.asarray(join([m[k] for m in per_step])) for k in range(self.n_seeds)], axis=1)
+        return {name: host[..., i] for i, name in enumerate(names)}  # host: (steps, n_seeds, n_metrics)
 
     def eval_actions(self, obs: np.ndarray) -> np.ndarray:
-        return np.stack([np.asarray(self.eval_fn(st, o)) for st, o in zip(self.state, obs, strict=True)])
+        return np.stack([np.asarray(self.eval_fn(self.policy_of(st), o))
+                         for st, o in zip(self.state, obs, strict=True)])
 
 
 def seed_batch(mode: str) -> type[SeedBatch]:
