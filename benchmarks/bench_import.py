@@ -1,4 +1,4 @@
-"""Start-up cost of a process that learns: wall and CPU time of importing JAX and the learner stack, fresh each time.
+"""Start-up cost of a process that learns: wall and CPU time of importing JAX and the learner stack, fresh.
 
 Every job of a plan, every ``motorsynergy train`` and every test process that trains pays this once. Usage::
 
@@ -36,7 +36,7 @@ def measure(statement: str, repeats: int) -> dict[str, float]:
         subprocess.run([sys.executable, "-c", statement], check=True, capture_output=True)
         walls.append(time.perf_counter() - started)
         after = os.times()
-        cpus.append((after.children_user - before.children_user) + (after.children_system - before.children_system))
+        cpus.append(after.children_user - before.children_user + after.children_system - before.children_system)
     return {"wall_median_s": statistics.median(walls), "wall_min_s": min(walls),
             "cpu_median_s": statistics.median(cpus)}
 

@@ -145,3 +145,18 @@ def test_nan_loss_stops_run_and_keeps_last_good_checkpoint(tmp_path) -> None:
     assert [e for e, _ in list_checkpoints(run)] == [1, 2]
     assert json.loads((run / "run.json").read_text())["status"] == "failed"
     assert np.isfinite(np.asarray(jax.tree.leaves(load_policy(run / "checkpoints" / "000002").params)[0])).all()
+
+
+def test_a_shapes_only_template_rebuilds_the_tree_and_refuses_a_wrong_shape() -> None:
+    from motorsynergy.rl.common.checkpoint import unflatten_like
+
+    params = {"dense": {"kernel": np.ones((3, 2), np.float32), "bias": np.zeros(2, np.float32)}}
+    template = jax.eval_shape(lambda: params)  # shapes and dtypes only, as load_policy builds it
+    arrays = flatten_tree(params)
+    back = unflatten_like(template, arrays, where="test")
+    assert np.array_equal(back["dense"]["kernel"], params["dense"]["kernel"])
+    wrong = {**arrays, "['dense']['kernel']": np.ones((2, 3), np.float32)}
+    with pytest.raises(MotorsynergyError, match=r"float32\[2, 3\], expected float32\[3, 2\]"):
+        unflatten_like(template, wrong, where="test")
+    with pytest.raises(MotorsynergyError, match=r"float64\[3, 2\], expected float32\[3, 2\]"):
+        unflatten_like(template, {**arrays, "['dense']['kernel']": np.ones((3, 2))}, where="test")

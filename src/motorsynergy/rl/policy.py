@@ -65,7 +65,8 @@ def load_policy(checkpoint_dir: str | os.PathLike[str]) -> Policy:
     config = algorithm.config_type.from_dict(meta["algo_config"])
     obs_dim, act_dim = int(meta["obs_dim"]), int(meta["act_dim"])
     apply, module = algorithm.make_policy_apply(config, act_dim)
-    template = module.init(jax.random.PRNGKey(0), jnp.zeros((1, obs_dim)))
+    # shapes only: initialising the network for real compiles a few dozen tiny programs (about a second)
+    template = jax.eval_shape(module.init, jax.random.PRNGKey(0), jnp.zeros((1, obs_dim)))
     params = unflatten_like(template, read_verified_npz(folder, meta, "policy"), where=str(folder / "policy.npz"))
     return Policy(env_id=meta["env_id"], env_kwargs=dict(meta.get("env_kwargs", {})), algo=meta["algo"],
                   epoch=int(meta["epoch"]), obs_dim=obs_dim, act_dim=act_dim,

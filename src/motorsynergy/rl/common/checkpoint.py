@@ -59,7 +59,9 @@ def flatten_tree(tree: Any) -> dict[str, np.ndarray]:
 
 
 def unflatten_like(template: Any, arrays: dict[str, np.ndarray], where: str) -> Any:
-    """Rebuild a pytree shaped like ``template`` from :func:`flatten_tree` output, checking every leaf."""
+    """Rebuild a pytree shaped like ``template`` from :func:`flatten_tree` output, checking every leaf.
+
+    ``template`` may hold arrays or only their shapes (``jax.eval_shape``): its values are never read."""
     leaves, treedef = jax.tree_util.tree_flatten_with_path(template)
     names = [jax.tree_util.keystr(path) for path, _ in leaves]
     missing = [n for n in names if n not in arrays]
@@ -71,10 +73,10 @@ def unflatten_like(template: Any, arrays: dict[str, np.ndarray], where: str) -> 
     out = []
     for (_, leaf), name in zip(leaves, names, strict=True):
         value = arrays[name]
-        want = np.asarray(leaf)
-        if value.shape != want.shape or value.dtype != want.dtype:
+        shape, dtype = tuple(np.shape(leaf)), np.dtype(leaf.dtype)
+        if value.shape != shape or value.dtype != dtype:
             raise MotorsynergyError(
-                f"array {name} is {value.dtype}{list(value.shape)}, expected {want.dtype}{list(want.shape)}",
+                f"array {name} is {value.dtype}{list(value.shape)}, expected {dtype}{list(shape)}",
                 where=where, fix="load it with the config it was trained with")
         out.append(value)
     return jax.tree_util.tree_unflatten(treedef, out)
