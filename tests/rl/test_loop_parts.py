@@ -64,6 +64,8 @@ def test_vmapped_and_looped_seeds_step_alike() -> None:
     np.testing.assert_array_equal(d1, d2)
     np.testing.assert_array_equal(e1, e2)
     np.testing.assert_allclose(e1[:, 0], np.array(s1)[:, None] * obs)  # evaluation from w alone
+    with pytest.raises(ValueError, match="2 metric columns but 1 names"):
+        seeds.stack_metrics(per_step, ["w"])
 
 
 def test_host_state_saves_and_restores_as_one() -> None:

@@ -152,7 +152,7 @@ class VmappedSeeds(SeedBatch):
         if not per_step:
             return {name: np.zeros((0, self.n_seeds), np.float32) for name in names}
         host = np.asarray((self._concat if blocks else self._stack)(per_step))  # (steps, n_seeds, n_metrics)
-        return {name: host[..., i] for i, name in enumerate(names)}
+        return _named_columns(host, names)
 
     def eval_actions(self, obs: np.ndarray) -> np.ndarray:
         return np.asarray(self.eval_fn(self.policy_of(self.state), obs))
@@ -194,11 +194,19 @@ class LoopedSeeds(SeedBatch):
             return {name: np.zeros((0, self.n_seeds), np.float32) for name in names}
         join = self._concat if blocks else self._stack
         host = np.stack([np.asarray(join([m[k] for m in per_step])) for k in range(self.n_seeds)], axis=1)
-        return {name: host[..., i] for i, name in enumerate(names)}  # host: (steps, n_seeds, n_metrics)
+        return _named_columns(host, names)  # host: (steps, n_seeds, n_metrics)
 
     def eval_actions(self, obs: np.ndarray) -> np.ndarray:
         return np.stack([np.asarray(self.eval_fn(self.policy_of(st), o))
                          for st, o in zip(self.state, obs, strict=True)])
+
+
+def _named_columns(host: np.ndarray, names: Sequence[str]) -> dict[str, np.ndarray]:
+    """``{names[i]: host[..., i]}``; the names must be the update's metric names in sorted order, all of them
+    (a vector's columns carry no names, so a shorter or reordered list would label them wrongly)."""
+    if host.shape[-1] != len(names):
+        raise ValueError(f"{host.shape[-1]} metric columns but {len(names)} names: pass every metric name, sorted")
+    return {name: host[..., i] for i, name in enumerate(names)}
 
 
 def seed_batch(mode: str) -> type[SeedBatch]:
