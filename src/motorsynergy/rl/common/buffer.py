@@ -10,8 +10,9 @@ Each transition is one float32 row ``[obs | action | reward | next_obs | termina
 :attr:`ReplayBuffer.width` values, so a batch is **one** gather (:meth:`ReplayBuffer.sample`) instead of
 five, and it reaches the learner as that one array: the jitted learning call splits it into the five
 arrays of a :class:`Batch` itself (:func:`unpack_batch`), which saves four host-to-device transfers per
-step and gives the same numbers bit for bit (docs/benchmarks.md, section 12). The fields stay readable as
-views (``buffer.obs``, ...), and a checkpoint stores them by name, as before.
+step; at the shipped scales' learner shapes it gives the numbers of five arrays bit for bit, at 8x8 networks
+they move by one ulp (docs/benchmarks.md, section 12). The fields stay readable as views (``buffer.obs``,
+...), and a checkpoint stores them by name, as before.
 """
 
 from __future__ import annotations
