@@ -48,12 +48,14 @@ def use_compilation_cache() -> None:
     """Keep compiled programs on disk, so that the jobs of a plan (same shapes, new processes) compile once.
 
     Every job process of ``reproduce`` compiles the same SAC step, policy and evaluation functions; from
-    the cache the later jobs load them instead (docs/benchmarks.md, 'Start-up'). Programs that compile
-    in under 0.2 s (``JAX_PERSISTENT_CACHE_MIN_COMPILE_TIME_SECS``) are not stored; set
-    ``JAX_COMPILATION_CACHE_DIR`` to keep them elsewhere.
+    the cache the later jobs load them instead (docs/benchmarks.md, 'Start-up'). Every program is stored,
+    however fast it compiles (``JAX_PERSISTENT_CACHE_MIN_COMPILE_TIME_SECS`` = 0 unless set): the eager
+    initialisation of a learner compiles about 50 tiny programs of 20-30 ms each, which JAX's default
+    threshold would never store, and loading them instead saves about 2 s of every job's start (the
+    cache grows by about 0.2 MB per learner shape). Set ``JAX_COMPILATION_CACHE_DIR`` to keep it elsewhere.
     """
     directory = compilation_cache_dir()
-    seconds = os.environ.get("JAX_PERSISTENT_CACHE_MIN_COMPILE_TIME_SECS", "0.2")
+    seconds = os.environ.get("JAX_PERSISTENT_CACHE_MIN_COMPILE_TIME_SECS", "0")
     if "jax" not in sys.modules:  # read by JAX when it is imported (and by the processes this one starts)
         os.environ.setdefault("JAX_COMPILATION_CACHE_DIR", directory)
         os.environ.setdefault("JAX_PERSISTENT_CACHE_MIN_COMPILE_TIME_SECS", seconds)
