@@ -115,9 +115,14 @@ def learner_functions(algorithm: Algorithm, algo_config: Any, obs_dim: int, act_
             "policy_of": lambda state: getattr(state, field), "update": update}
 
 
+def metric_names(metrics: dict[str, Any]) -> list[str]:
+    """The columns of :func:`metric_vector`, in order: the update's metric names, sorted."""
+    return sorted(metrics)
+
+
 def metric_vector(metrics: dict[str, jax.Array]) -> jax.Array:
-    """An update's scalar metrics as one vector, in sorted name order (one output buffer, not one each)."""
-    return jnp.stack([metrics[name] for name in sorted(metrics)])
+    """An update's scalar metrics as one vector, columns :func:`metric_names` (one output buffer, not one each)."""
+    return jnp.stack([metrics[name] for name in metric_names(metrics)])
 
 
 class Trainer:
@@ -179,7 +184,7 @@ class Trainer:
     def _metric_names(self, update: Callable) -> list[str]:
         dummy = Batch(*(np.zeros((1, *shape), np.float32) for shape in (
             (self.spec.obs_dim,), (self.spec.act_dim,), (), (self.spec.obs_dim,), ())))
-        return sorted(jax.eval_shape(update, self._template, dummy, jax.random.PRNGKey(0))[1])  # = metric_vector
+        return metric_names(jax.eval_shape(update, self._template, dummy, jax.random.PRNGKey(0))[1])
 
     # -- host state (HostState) ---------------------------------------------------------------
     epoch = _host_field("epoch")
