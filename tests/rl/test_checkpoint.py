@@ -66,6 +66,26 @@ def test_list_checkpoints_skips_incomplete(trained) -> None:
     assert not (root / ".000003.abc.tmp").exists()
 
 
+def test_checkpoints_of_one_shape_share_one_policy_program(trained, tmp_path) -> None:
+    """A run's checkpoints reuse one jitted policy (no trace or compile per checkpoint), and the actions are
+    those of a program built afresh; another learner shape gets its own program."""
+    from motorsynergy.rl import policy as policy_module
+
+    (_, first), (_, second) = list_checkpoints(trained.runs[0])
+    a, b = load_policy(first), load_policy(second)
+    assert a._apply is b._apply
+    obs = np.random.default_rng(1).normal(size=(4, 3)).astype(np.float32)
+    cached = np.asarray(b.act(obs))
+    policy_module._policy_program.cache_clear()
+    fresh = load_policy(second)
+    assert fresh._apply is not b._apply
+    np.testing.assert_array_equal(np.asarray(fresh.act(obs)), cached)
+    other = Trainer(_config(tmp_path, algo_config=SACConfig(hidden=(4,)), epochs=1))
+    other.run()
+    smaller = load_policy(list_checkpoints(other.runs[0])[-1][1])
+    assert smaller._apply is not fresh._apply and np.asarray(smaller.act(obs)).shape == (4, 1)
+
+
 def _copy_checkpoint(trained, tmp_path):
     import shutil
 

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import functools
 import os
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -57,19 +58,34 @@ class Policy:
                        self.action_low, self.action_high)
 
 
+@functools.lru_cache(maxsize=16)
+def _policy_program(algorithm: Any, config: Any, obs_dim: int, act_dim: int) -> tuple[Any, Any]:
+    """The jitted deterministic policy and its parameter template (shapes only) for one learner shape.
+
+    Why cached: a run's checkpoints share one shape, and a fresh ``jax.jit`` per checkpoint traced and
+    compiled (or loaded from the persistent cache) the same program again for each of them, ~0.1 s a load.
+    The key is exact: the registered algorithm itself and its frozen (hashable) config dataclass.
+    """
+    apply, module = algorithm.make_policy_apply(config, act_dim)
+    # shapes only: initialising the network for real compiles a few dozen tiny programs (about a second)
+    template = jax.eval_shape(module.init, jax.random.PRNGKey(0), jnp.zeros((1, obs_dim)))
+    return jax.jit(apply), template
+
+
 def load_policy(checkpoint_dir: str | os.PathLike[str]) -> Policy:
-    """Load the policy of one checkpoint folder (``<run>/checkpoints/<epoch:06d>``)."""
+    """Load the policy of one checkpoint folder (``<run>/checkpoints/<epoch:06d>``).
+
+    Checkpoints of the same learner shape share one jitted program (:func:`_policy_program`).
+    """
     folder = Path(checkpoint_dir)
     meta = read_checkpoint_meta(folder)
     algorithm = get_algorithm(meta["algo"])
     config = algorithm.config_type.from_dict(meta["algo_config"])
     obs_dim, act_dim = int(meta["obs_dim"]), int(meta["act_dim"])
-    apply, module = algorithm.make_policy_apply(config, act_dim)
-    # shapes only: initialising the network for real compiles a few dozen tiny programs (about a second)
-    template = jax.eval_shape(module.init, jax.random.PRNGKey(0), jnp.zeros((1, obs_dim)))
+    apply, template = _policy_program(algorithm, config, obs_dim, act_dim)
     params = unflatten_like(template, read_verified_npz(folder, meta, "policy"), where=str(folder / "policy.npz"))
     return Policy(env_id=meta["env_id"], env_kwargs=dict(meta.get("env_kwargs", {})), algo=meta["algo"],
                   epoch=int(meta["epoch"]), obs_dim=obs_dim, act_dim=act_dim,
                   action_low=np.asarray(meta["action_low"], np.float64),
                   action_high=np.asarray(meta["action_high"], np.float64),
-                  params=jax.tree.map(jnp.asarray, params), _apply=jax.jit(apply))
+                  params=jax.tree.map(jnp.asarray, params), _apply=apply)
