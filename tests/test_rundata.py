@@ -37,6 +37,31 @@ def test_round_trip(tmp_path):
     assert np.isnan(back.stats["pure_return_mean"])
 
 
+def test_rollout_files_are_stored_and_deflated_ones_still_load(tmp_path):
+    """Rollout files are written without deflate (float64 trajectories barely compress, and deflate was most
+    of a checkpoint's write); a file written deflated, as earlier versions did, reads back the same."""
+    import io
+    import zipfile
+
+    ro = _rollouts()
+    path = save_rollouts(rollout_path(tmp_path, 7), ro)
+    with zipfile.ZipFile(path) as archive:
+        assert {info.compress_type for info in archive.infolist()} == {zipfile.ZIP_STORED}
+    with np.load(path) as stored:
+        arrays = {name: stored[name] for name in stored.files}
+    buffer = io.BytesIO()
+    np.savez_compressed(buffer, **arrays)
+    old = tmp_path / "old" / "000007.npz"
+    old.parent.mkdir()
+    old.write_bytes(buffer.getvalue())
+    with zipfile.ZipFile(old) as archive:
+        assert {info.compress_type for info in archive.infolist()} == {zipfile.ZIP_DEFLATED}
+    a, b = load_rollouts(path), load_rollouts(old)
+    for name in ("actions", "applied_actions", "observations", "lengths", "reset_seeds"):
+        np.testing.assert_array_equal(getattr(a, name), getattr(b, name))
+    assert a.info.keys() == b.info.keys() and all(np.array_equal(a.info[k], b.info[k]) for k in a.info)
+
+
 def test_episode_stats_sums_each_episode_over_its_own_length():
     info = {"ori_reward": np.ones((2, 3)), "energy": np.array([[1.0, 2.0, 3.0], [1.0, 1.0, 99.0]])}
     stats = episode_stats(info, np.array([3, 2]), pure_key="ori_reward", speed_offset=0.5)

@@ -288,8 +288,11 @@ def episode_stats(
     return stats
 
 
-def save_rollouts(path: str | os.PathLike[str], rollouts: Rollouts) -> Path:
-    """Write one checkpoint's rollouts atomically (see the module docstring for the schema)."""
+def save_rollouts(path: str | os.PathLike[str], rollouts: Rollouts, *, compress: bool = False) -> Path:
+    """Write one checkpoint's rollouts atomically (see the module docstring for the schema).
+
+    ``compress=True`` deflates the arrays (what earlier versions always did; both kinds load the same).
+    """
     rollouts.validate(where=str(path))
     arrays: dict[str, np.ndarray] = {
         "actions": rollouts.actions,
@@ -303,7 +306,10 @@ def save_rollouts(path: str | os.PathLike[str], rollouts: Rollouts) -> Path:
         arrays["source"] = np.asarray(str(rollouts.source))
     arrays.update({f"info/{k}": np.asarray(v) for k, v in rollouts.info.items()})
     arrays.update({f"stats/{k}": np.asarray(v, dtype=np.float64) for k, v in rollouts.stats.items()})
-    return save_npz(path, arrays)
+    # stored by default, not deflated: float64 trajectories shrink by only ~15 % (HalfCheetah, 10 x 1000
+    # steps: 3.05 -> 2.57 MB) at ~17x the write time (150 vs 9 ms), ~1 % of a quick plan's job (docs/benchmarks.md,
+    # section 13)
+    return save_npz(path, arrays, compress=compress)
 
 
 def load_rollouts(path: str | os.PathLike[str]) -> Rollouts:
