@@ -360,6 +360,25 @@ def test_every_local_worker_gets_its_share_of_a_gpus_memory(tmp_path, monkeypatc
     assert all(env["XLA_PYTHON_CLIENT_MEM_FRACTION"] == "0.45" for env in seen)
 
 
+def test_the_coordinator_wakes_when_a_job_ends_not_at_the_next_poll():
+    """run_local's wait returns as soon as a worker exits (its core would otherwise idle until the poll ends),
+    and waits the whole poll while every worker runs."""
+    from motorsynergy.experiments.executors.local import _wait_for_an_exit
+
+    quick = subprocess.Popen([sys.executable, "-c", "pass"])
+    slow = subprocess.Popen([sys.executable, "-c", "import time; time.sleep(60)"])
+    try:
+        start = time.monotonic()
+        _wait_for_an_exit([slow, quick], poll=30.0)
+        assert quick.poll() == 0 and time.monotonic() - start < 20.0
+        start = time.monotonic()
+        _wait_for_an_exit([slow], poll=0.3)
+        assert time.monotonic() - start >= 0.3 and slow.poll() is None
+    finally:
+        slow.kill()
+        slow.wait()
+
+
 def test_overview_counts_and_estimates(tmp_path):
     import io
 

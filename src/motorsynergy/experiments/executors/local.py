@@ -55,6 +55,21 @@ def stop_workers(workers: Sequence[tuple[subprocess.Popen[bytes], Path]], *, gra
             process.kill()
 
 
+def _wait_for_an_exit(processes: Sequence[subprocess.Popen[bytes]], poll: float, *, step: float = 0.05) -> None:
+    """Sleep ``poll`` seconds, or less as soon as one of ``processes`` has ended.
+
+    Why not a plain ``sleep(poll)``: a job that ended would leave its core idle until the next poll, half a
+    poll per job on average (0.5 s of a 1 s poll: ~0.4 % of a quick plan's jobs); checking an exit is a
+    ``waitpid`` with ``WNOHANG``, microseconds.
+    """
+    deadline = time.monotonic() + poll
+    while processes and all(process.poll() is None for process in processes):
+        left = deadline - time.monotonic()
+        if left <= 0:
+            return
+        time.sleep(min(step, left))
+
+
 def run_local(plan: Plan, jobs: Sequence[Job], results: str | Path, experiment: Path, n_jobs: int,
               overview: Overview, *, poll: float = 1.0) -> list[JobResult]:
     """Run ``jobs`` as subprocesses, ``n_jobs`` at a time, until all have ended (or Ctrl-C)."""
@@ -77,7 +92,7 @@ def run_local(plan: Plan, jobs: Sequence[Job], results: str | Path, experiment: 
                 process = subprocess.Popen(argv, stdout=handle, stderr=subprocess.STDOUT, env=env)
                 running[job.label] = (job, process, time.time(), log, status, handle)
                 overview.job_started(job)
-            time.sleep(poll)
+            _wait_for_an_exit([entry[1] for entry in running.values()], poll)
             overview.update({label: read_status(entry[4]) for label, entry in running.items()})
             for label in list(running):
                 job, process, started, log, status, handle = running[label]
