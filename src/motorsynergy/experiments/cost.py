@@ -37,8 +37,9 @@ recorded against it) is older than :data:`MAX_SPEED_AGE_S`, a day.
 Disk of one job ≈ the checkpoints' learner states (parameters, target networks and Adam moments:
 about 6 copies of the parameters, float32) + one replay buffer (exact resume keeps the newest
 only: ``steps * (2 obs + act + 3) * 4`` bytes) + the rollouts (``n_episodes * n_steps *
-(2 obs + 2 act + 14) * 4`` bytes per checkpoint: observations, actions, applied actions and the info
-terms). Measured on Paper 1's quick runs: 36 MB per HalfCheetah run, estimated 36 MB.
+(2 obs + 3 act + 24) * 4`` bytes per checkpoint, stored without compression: float64 observations, float32
+actions, float64 applied actions and about 12 float64 info terms). Measured on Paper 1's quick runs: 42 MB per
+HalfCheetah run (checkpoints 12 MB, rollouts 10 x 3.05 MB), estimated 43 MB.
 """
 
 from __future__ import annotations
@@ -276,7 +277,7 @@ def job_cost(job: Job, speed: dict[str, Any] | None, workers: int | None = None)
     params = _mlp_params([obs, *hidden, 2 * act]) + 2 * _mlp_params([obs + act, *hidden, 1])
     disk = (checkpoints * _PARAM_COPIES * params * 4
             + min(env_steps, int(train.buffer_size)) * (2 * obs + act + 3) * 4
-            + collected * collect.n_episodes * collect.n_steps * (2 * obs + 2 * act + 14) * 4)
+            + collected * collect.n_episodes * collect.n_steps * (2 * obs + 3 * act + 24) * 4)
     ratio = observed_ratio(speed, workers) if seconds is not None and workers is not None else None
     if ratio is not None:
         seconds *= ratio
