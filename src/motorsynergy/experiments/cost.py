@@ -38,7 +38,7 @@ Disk of one job ≈ the checkpoints' learner states (parameters, target networks
 about 6 copies of the parameters, float32) + one replay buffer (exact resume keeps the newest
 only: ``steps * (2 obs + act + 3) * 4`` bytes) + the rollouts (``n_episodes * n_steps *
 (2 obs + 3 act + 24) * 4`` bytes per checkpoint, stored without compression: float64 observations, float32
-actions, float64 applied actions and about 12 float64 info terms). Measured on Paper 1's quick runs: 42 MB per
+actions, float64 applied actions and about 12 float64 info terms). Measured on Paper 1's quick runs: 41 MB per
 HalfCheetah run (checkpoints 12 MB, rollouts 10 x 3.05 MB), estimated 43 MB.
 """
 

@@ -108,4 +108,10 @@ def main(argv: list[str] | None = None) -> int:
 
 
 if __name__ == "__main__":
-    sys.exit(main())
+    code = main()
+    # Every output of the job is written, closed and renamed into place before main returns (the status file
+    # last). What a normal exit adds is the interpreter's teardown of JAX, XLA and MuJoCo, during which the
+    # next job cannot start on this core: 0.62 s against 0.04 s (benchmarks/bench_worker_exit.py).
+    sys.stdout.flush()
+    sys.stderr.flush()
+    os._exit(code)
