@@ -48,7 +48,7 @@ def timed(fn: Callable[..., object], *args: object, **kwargs: object) -> tuple[o
 
 
 def load_fresh(checkpoint: Path, obs: np.ndarray):
-    policy_module._policy_program.cache_clear()
+    policy_module._cached_policy_program.cache_clear()
     policy = load_policy(checkpoint)
     np.asarray(policy.act(obs))  # the first call traces (or loads) the program
     return policy

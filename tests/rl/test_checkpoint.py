@@ -76,7 +76,7 @@ def test_checkpoints_of_one_shape_share_one_policy_program(trained, tmp_path) ->
     assert a._apply is b._apply
     obs = np.random.default_rng(1).normal(size=(4, 3)).astype(np.float32)
     cached = np.asarray(b.act(obs))
-    policy_module._policy_program.cache_clear()
+    policy_module._cached_policy_program.cache_clear()
     fresh = load_policy(second)
     assert fresh._apply is not b._apply
     np.testing.assert_array_equal(np.asarray(fresh.act(obs)), cached)

@@ -58,18 +58,29 @@ class Policy:
                        self.action_low, self.action_high)
 
 
-@functools.lru_cache(maxsize=16)
 def _policy_program(algorithm: Any, config: Any, obs_dim: int, act_dim: int) -> tuple[Any, Any]:
     """The jitted deterministic policy and its parameter template (shapes only) for one learner shape.
 
     Why cached: a run's checkpoints share one shape, and a fresh ``jax.jit`` per checkpoint traced and
-    compiled (or loaded from the persistent cache) the same program again for each of them, ~0.1 s a load.
-    The key is exact: the registered algorithm itself and its frozen (hashable) config dataclass.
+    loaded the same program again for each of them (46 vs 4 ms a load, benchmarks/bench_collect.py).
+    The key is exact: the registered algorithm itself and its frozen config dataclass. A config that does
+    not hash (an added algorithm's, with a list field) gets a fresh program each time, as before.
     """
+    try:
+        hash(config)
+    except TypeError:
+        return _build_policy_program(algorithm, config, obs_dim, act_dim)
+    return _cached_policy_program(algorithm, config, obs_dim, act_dim)
+
+
+def _build_policy_program(algorithm: Any, config: Any, obs_dim: int, act_dim: int) -> tuple[Any, Any]:
     apply, module = algorithm.make_policy_apply(config, act_dim)
     # shapes only: initialising the network for real compiles a few dozen tiny programs (about a second)
     template = jax.eval_shape(module.init, jax.random.PRNGKey(0), jnp.zeros((1, obs_dim)))
     return jax.jit(apply), template
+
+
+_cached_policy_program = functools.lru_cache(maxsize=16)(_build_policy_program)
 
 
 def load_policy(checkpoint_dir: str | os.PathLike[str]) -> Policy:
