@@ -31,7 +31,8 @@ import numpy as np
 from motorsynergy import infokeys as keys
 
 __all__ = ["CONTACT", "CTRL", "DIST", "ENERGY", "FORWARD", "GAIT", "LEVEL", "MIN_EFFORT", "SHOULDER", "SURVIVE",
-           "WRIST", "RewardTerm", "added_terms", "register_term", "sum_terms", "unregister_term"]
+           "WRIST", "RewardTerm", "added_term_keys", "added_terms", "register_term", "sum_terms",
+           "unregister_term"]
 
 
 @dataclass(frozen=True)
@@ -97,6 +98,11 @@ def register_term(term: RewardTerm, *, families: Sequence[type] | None = None) -
 def unregister_term(key: str) -> None:
     """Remove an added term (envs built before keep it)."""
     _ADDED.pop(key, None)
+
+
+def added_term_keys() -> tuple[str, ...]:
+    """The keys of every term added with :func:`register_term` in this process (a fresh process has none)."""
+    return tuple(_ADDED)
 
 
 def added_terms(family: type) -> tuple[RewardTerm, ...]:

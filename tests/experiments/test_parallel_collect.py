@@ -1,0 +1,104 @@
+"""Collecting several runs side by side in child processes gives the files of collecting them one by one.
+
+One module fixture trains two seeds of a tiny SAC on the suite's test cheetah, an env id registered at run
+time (so the children must be handed its registration); each test collects a copy of that experiment.
+"""
+
+from __future__ import annotations
+
+import shutil
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from motorsynergy import MotorsynergyError
+from motorsynergy.experiments import PipelineConfig, Progress, run_pipeline
+from motorsynergy.experiments.collect import run_label
+from motorsynergy.experiments.parallel_collect import (
+    PROCESSES_ENV,
+    _specs_for_children,
+    collect_processes,
+    collect_runs,
+)
+from motorsynergy.rl import SACConfig, TrainConfig
+from motorsynergy.rollouts import CollectConfig
+from motorsynergy.rundata import load_rollouts, rollout_path
+from rollout_helpers import register_test_env
+
+COLLECT = CollectConfig(n_episodes=3, n_steps=60, seed=500)
+EPOCHS = (1, 2)
+
+
+@pytest.fixture(scope="module")
+def experiment(tmp_path_factory) -> list[Path]:
+    """The two trained runs (checkpoints only: nothing collected yet)."""
+    results = tmp_path_factory.mktemp("results")
+    train = TrainConfig(env_id=register_test_env(), algo="sac", algo_config=SACConfig(hidden=(8, 8)), seeds=(1, 2),
+                        epochs=2, checkpoint_every=1, experiment="par", results=str(results), epoch_length=200,
+                        batch_size=16, warmup_steps=100, buffer_size=1000, eval_episodes=0)
+    config = PipelineConfig(train=train, collect=COLLECT, stages=("train",))
+    run_pipeline(config, progress=Progress(None))
+    return config.run_dirs()
+
+
+def _copy(runs: list[Path], where: Path) -> list[Path]:
+    root = runs[0].parents[3]
+    shutil.copytree(root, where)
+    return [where / run.relative_to(root) for run in runs]
+
+
+def test_side_by_side_equals_one_by_one_bit_for_bit(experiment, tmp_path) -> None:
+    alone, together = _copy(experiment, tmp_path / "a"), _copy(experiment, tmp_path / "b")
+    first = collect_runs(alone, COLLECT, progress=Progress(None), processes=1)
+    events = []
+    second = collect_runs(together, COLLECT, progress=Progress(None, on_event=events.append), processes=2)
+    assert list(first) == list(second) == [run_label(run) for run in alone]
+    assert all(first[k].collected == second[k].collected == list(EPOCHS) for k in first)
+    # the children's progress reached the parent's Progress: every checkpoint of both runs, then each finish
+    done = {(e.run, e.detail) for e in events if e.stage == "collect" and e.action == "done"}
+    assert done == {(run_label(run), f"checkpoint {epoch}") for run in together for epoch in EPOCHS}
+    assert sum(e.action == "finish" for e in events) == 2
+    assert any("2 processes side by side" in e.detail for e in events)
+    for a, b in zip(alone, together, strict=True):
+        for epoch in EPOCHS:
+            x, y = load_rollouts(rollout_path(a, epoch)), load_rollouts(rollout_path(b, epoch))
+            for name in ("actions", "applied_actions", "observations", "lengths", "reset_seeds"):
+                np.testing.assert_array_equal(getattr(x, name), getattr(y, name))
+            assert x.info.keys() == y.info.keys()
+            assert all(np.array_equal(x.info[k], y.info[k], equal_nan=True) for k in x.info)
+    again = collect_runs(together, COLLECT, progress=Progress(None), processes=2)  # all current: nothing redone
+    assert all(not r.collected and r.skipped == list(EPOCHS) for r in again.values())
+
+
+def test_an_error_in_one_run_is_raised_after_the_other_run_is_collected(experiment, tmp_path) -> None:
+    runs = _copy(experiment, tmp_path / "c")
+    policy = runs[0] / "checkpoints" / "000002" / "policy.npz"
+    policy.write_bytes(policy.read_bytes()[:100])
+    with pytest.raises(MotorsynergyError, match="truncated or corrupt"):
+        collect_runs(runs, COLLECT, progress=Progress(None), processes=2)
+    assert rollout_path(runs[0], 1).is_file() and not rollout_path(runs[0], 2).exists()
+    assert all(rollout_path(runs[1], epoch).is_file() for epoch in EPOCHS)
+
+
+def test_processes_follow_runs_cores_and_the_cap(monkeypatch) -> None:
+    import os
+
+    cores = len(os.sched_getaffinity(0))
+    monkeypatch.delenv(PROCESSES_ENV, raising=False)
+    assert collect_processes(1) == 1 and collect_processes(1000) == cores
+    monkeypatch.setenv(PROCESSES_ENV, "1")
+    assert collect_processes(8) == 1
+    monkeypatch.setenv(PROCESSES_ENV, "not a number")  # ignored: the cap only ever lowers the count
+    assert collect_processes(1000) == cores
+
+
+def test_a_reward_term_added_at_run_time_keeps_collection_in_this_process(experiment) -> None:
+    from motorsynergy.tasks.terms import RewardTerm, register_term, unregister_term
+
+    assert _specs_for_children(experiment) is not None  # the test env's registration is handed over
+    register_term(RewardTerm("reward_test_parallel", "test_parallel_weight", raw=lambda env, a, d: 0.0))
+    try:
+        assert _specs_for_children(experiment) is None
+    finally:
+        unregister_term("reward_test_parallel")
