@@ -48,18 +48,22 @@ def handle(args: argparse.Namespace) -> int:
 
     prefer_single_threaded_xla()
     prefer_sync_dispatch()  # before any JAX computation: this process only evaluates policies
-    from motorsynergy.experiments import Progress, collect_run
+    from motorsynergy.experiments import Progress
+    from motorsynergy.experiments.parallel_collect import collect_processes, collect_runs
 
     config = build(CollectConfig, OPTIONS.values(args), where="command line")
     progress = Progress(verbose=args.verbose)
+    todo = []
     for target in args.run:
         runs = find_runs(Path(target))
         for run in runs:
             if len(runs) > 1 and not (run / "checkpoints").is_dir():  # e.g. imported reference data
                 progress.emit_line("collect", str(run), "no checkpoints (imported or not trained yet): skipped")
                 continue
-            collect_run(run, config, every=args.every, epochs=args.epochs, progress=progress,
-                        all_checkpoints=args.all_checkpoints)
+            todo.append(run)
+    # one process per free core, each collecting whole runs (docs/pipeline.md, 'Collection')
+    collect_runs(todo, config, every=args.every, epochs=args.epochs, progress=progress,
+                 all_checkpoints=args.all_checkpoints, processes=collect_processes(len(todo)))
     return 0
 
 

@@ -51,8 +51,11 @@ def handle(args: argparse.Namespace) -> int:
     config = build_config(PipelineConfig, values, str(args.config or "command line"), options)
     if "train" in config.stages:  # a bad id or parameter fails now, before any display
         make(config.env_id, **dict(config.train.env_kwargs)).close()
+    from motorsynergy.experiments.parallel_collect import collect_processes
+
     stream = None if args.no_progress else sys.stdout
-    run_pipeline(config, progress=Progress(stream, verbose=args.verbose))
+    run_pipeline(config, progress=Progress(stream, verbose=args.verbose),  # the seeds' runs collected side by side
+                 collect_processes=collect_processes(len(config.run_dirs())))
     return 0
 
 

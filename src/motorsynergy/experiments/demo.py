@@ -90,11 +90,16 @@ def run_demo(
     seeds: tuple[int, ...] = (1, 2),
     epochs: int = 20,
     progress: Progress | None = None,
+    collect_processes: int = 1,
 ) -> DemoResult:
-    """Run (or finish, or just re-print) the demo in experiment folder ``out``; print how synergy developed."""
+    """Run (or finish, or just re-print) the demo in experiment folder ``out``; print how synergy developed.
+
+    ``collect_processes``: see :func:`~motorsynergy.experiments.pipeline.run_pipeline` (``motorsynergy demo``
+    collects its seeds side by side, one process per free core).
+    """
     progress = progress or Progress()
     config = demo_config(out, seeds=seeds, epochs=epochs)
-    report = run_pipeline(config, progress=progress)
+    report = run_pipeline(config, progress=progress, collect_processes=collect_processes)
     table = development_table(config)
     _print_table(table, progress)
     if len(table) >= 2:

@@ -53,11 +53,18 @@ SINGLE_THREAD_ENV = {"OMP_NUM_THREADS": "1", "OPENBLAS_NUM_THREADS": "1", "MKL_N
 
 
 def run_job(job: Job, progress: Progress | None = None) -> Any:
-    """Train, collect and analyse one (run, seed); the caller holds the experiment's lock."""
+    """Train, collect and analyse one (run, seed); the caller holds the experiment's lock.
+
+    A job that trained several seeds (``--vmap-seeds``) collects its runs side by side on its share of the
+    cores (``$MOTORSYNERGY_COLLECT_PROCESSES``, set by :func:`worker_env`); a worker process is a
+    ``__main__`` program, so it may start the child processes that takes.
+    """
+    from motorsynergy.experiments.parallel_collect import collect_processes
     from motorsynergy.experiments.pipeline import run_pipeline
 
     config = dataclasses.replace(job.config, stages=JOB_STAGES)
-    return run_pipeline(config, progress=progress, lock=False)
+    return run_pipeline(config, progress=progress, lock=False,
+                        collect_processes=collect_processes(len(job.run_dirs)))
 
 
 def job_fingerprint(job: Job) -> str:
@@ -212,13 +219,16 @@ def with_parent_death_signal(argv: Sequence[str], signum: int) -> list[str]:
     return [sys.executable, "-c", LAUNCHER, str(os.getpid()), str(int(signum)), *argv]
 
 
-def worker_env(gpu_processes: int = 0) -> dict[str, str]:
+def worker_env(gpu_processes: int = 0, side_by_side: int = 1) -> dict[str, str]:
     """The environment of a job process: single-threaded XLA and BLAS on the CPU; with ``gpu_processes``
     sharing one GPU, each may take ``0.9 / gpu_processes`` of its memory (JAX would take 75 % each;
-    only GPU and TPU clients read the variable, so it is set whatever the backend)."""
+    only GPU and TPU clients read the variable, so it is set whatever the backend). With ``side_by_side``
+    jobs on this machine, each collects on at most its share of the cores (``$MOTORSYNERGY_COLLECT_PROCESSES``)."""
+    from motorsynergy.experiments.parallel_collect import PROCESSES_ENV, usable_cores
     from motorsynergy.rollouts.dispatch import XLA_SINGLE_THREAD
 
     env = dict(os.environ)
+    env.setdefault(PROCESSES_ENV, str(max(1, usable_cores() // max(1, int(side_by_side)))))
     env.setdefault("XLA_FLAGS", XLA_SINGLE_THREAD)
     for key, value in SINGLE_THREAD_ENV.items():
         env.setdefault(key, value)

@@ -6,7 +6,8 @@ Each stage skips what is complete and current and redoes what is missing or stal
   run that stopped early (or has fewer epochs than asked) is resumed from its last
   complete checkpoint; a run trained with a *different* config is an error (retraining
   would destroy it), with the differences named.
-* **collect** — :func:`motorsynergy.experiments.collect.collect_run`.
+* **collect** — :func:`motorsynergy.experiments.collect.collect_run` per run (side by side in child processes
+  when asked: :mod:`motorsynergy.experiments.parallel_collect`).
 * **analyze**, **summarize** — :mod:`motorsynergy.experiments.analyze`.
 * **report** — ``report.html`` (:mod:`motorsynergy.experiments.report`).
 
@@ -35,9 +36,10 @@ from typing import Any
 
 from motorsynergy.errors import MotorsynergyError
 from motorsynergy.experiments.analyze import analyze_run_stage, check_window_fits, summarize_stage
-from motorsynergy.experiments.collect import CollectReport, collect_run, run_label
+from motorsynergy.experiments.collect import CollectReport, run_label
 from motorsynergy.experiments.config import STAGES, PipelineConfig
 from motorsynergy.experiments.manifest import Manifest, fingerprint
+from motorsynergy.experiments.parallel_collect import collect_runs
 from motorsynergy.experiments.progress import Progress, format_seconds
 from motorsynergy.experiments.report import report_stage
 from motorsynergy.experiments.tracking import Tracking
@@ -227,8 +229,8 @@ def check_before_training(config: PipelineConfig) -> None:
             f"--analysis '{{\"n_components\": {episodes}}}'")
 
 
-def run_pipeline(config: PipelineConfig, *, progress: Progress | None = None,
-                 tracking: Tracking | None = None, lock: bool = True) -> PipelineReport:
+def run_pipeline(config: PipelineConfig, *, progress: Progress | None = None, tracking: Tracking | None = None,
+                 lock: bool = True, collect_processes: int = 1) -> PipelineReport:
     """Run the stages of ``config`` (default: all four); a second call redoes nothing that is current.
 
     ``tracking`` (default: the backends of ``config.log``) also receives every epoch row and, after
@@ -237,6 +239,10 @@ def run_pipeline(config: PipelineConfig, *, progress: Progress | None = None,
 
     ``lock=False`` leaves the experiment's lock to the caller: ``motorsynergy reproduce`` holds it
     for the whole plan and runs one job per run folder (each stage still locks its run folder).
+
+    ``collect_processes`` > 1 collects that many runs side by side in child processes
+    (:mod:`motorsynergy.experiments.parallel_collect`; the ``motorsynergy`` commands pass one per free
+    core). Only a caller under ``if __name__ == "__main__":`` should ask for it.
     """
     progress = progress or Progress()
     if "train" in config.stages and {"collect", "analyze"} & set(config.stages):
@@ -248,25 +254,24 @@ def run_pipeline(config: PipelineConfig, *, progress: Progress | None = None,
         tracking = Tracking(config.log, config=config_to_dict(config) if config.log else None)
     try:
         if not lock:
-            return _run_stages(config, progress, tracking)
+            return _run_stages(config, progress, tracking, collect_processes)
         with folder_lock(config.experiment_dir, what=f"experiment {config.experiment_dir}"):
-            return _run_stages(config, progress, tracking)
+            return _run_stages(config, progress, tracking, collect_processes)
     finally:
         if own_tracking:
             tracking.close()
 
 
-def _run_stages(config: PipelineConfig, progress: Progress, tracking: Tracking) -> PipelineReport:
+def _run_stages(config: PipelineConfig, progress: Progress, tracking: Tracking,
+                collect_processes: int = 1) -> PipelineReport:
     report = PipelineReport()
     started = time.perf_counter()
     if "train" in config.stages:
         _train_stage(config, progress, report, tracking)
     runs = config.run_dirs()
     if "collect" in config.stages:
-        for run in runs:
-            report.collected[run_label(run)] = collect_run(
-                run, config.collect, every=config.collect_every, progress=progress
-            )
+        report.collected.update(collect_runs(runs, config.collect, every=config.collect_every, progress=progress,
+                                             processes=collect_processes))
     if "analyze" in config.stages:
         for run in runs:
             _, redone = analyze_run_stage(

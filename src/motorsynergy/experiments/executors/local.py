@@ -77,7 +77,7 @@ def run_local(plan: Plan, jobs: Sequence[Job], results: str | Path, experiment: 
     running: dict[str, tuple[Job, subprocess.Popen[bytes], float, Path, Path, Any]] = {}
     out: list[JobResult] = []
     # on a GPU every worker would take 75 % of its memory, vmapped or not; a CPU ignores the fraction
-    env = worker_env(gpu_processes=n_jobs)
+    env = worker_env(gpu_processes=n_jobs, side_by_side=n_jobs)
     try:
         while queue or running:
             while queue and len(running) < n_jobs:

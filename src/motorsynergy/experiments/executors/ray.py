@@ -49,6 +49,7 @@ from motorsynergy.experiments.jobs import (
     worker_env,
 )
 from motorsynergy.experiments.overview import Overview
+from motorsynergy.experiments.parallel_collect import PROCESSES_ENV
 from motorsynergy.experiments.plan import SHIPPED_PLANS, Job, Plan
 from motorsynergy.fileio import atomic_write_text
 
@@ -142,8 +143,10 @@ def run_task(spec: Mapping[str, Any]) -> dict[str, Any]:
         handle.write(f"{_ATTEMPT}{attempt} on {host} at {time.strftime('%Y-%m-%d %H:%M:%S')}\n".encode())
         handle.flush()
         # several tasks share a node's GPU and none knows how many: each allocates what it uses
-        # instead of JAX's 75 % up front (a CPU ignores the variable)
-        env = {**worker_env(), "XLA_PYTHON_CLIENT_PREALLOCATE": "false"}
+        # instead of JAX's 75 % up front (a CPU ignores the variable); for the same reason each collects its
+        # runs one after the other, in its own process, unless the user set the number
+        env = {**worker_env(), "XLA_PYTHON_CLIENT_PREALLOCATE": "false",
+               PROCESSES_ENV: os.environ.get(PROCESSES_ENV, "1")}
         process = subprocess.Popen(with_parent_death_signal(argv, signal.SIGKILL), stdout=handle,
                                    stderr=subprocess.STDOUT, env=env)
         try:
