@@ -102,3 +102,46 @@ def test_a_reward_term_added_at_run_time_keeps_collection_in_this_process(experi
         assert _specs_for_children(experiment) is None
     finally:
         unregister_term("reward_test_parallel")
+
+
+def test_ctrl_c_stops_every_child_and_a_rerun_finishes(tmp_path) -> None:
+    """``motorsynergy collect <experiment>`` interrupted while two children collect: it exits 130 at once,
+    leaves no child behind and no half-written file, and the same command then collects what is missing."""
+    import os
+    import signal
+    import subprocess
+    import sys
+    import time
+
+    train = TrainConfig(env_id="HalfCheetah-Energy0-v0", algo="sac", algo_config=SACConfig(hidden=(8, 8)),
+                        seeds=(1, 2), epochs=4, checkpoint_every=1, experiment="ctrlc", results=str(tmp_path),
+                        epoch_length=100, batch_size=16, warmup_steps=50, buffer_size=1000, eval_episodes=0)
+    config = PipelineConfig(train=train, stages=("train",))
+    run_pipeline(config, progress=Progress(None))
+    experiment = config.experiment_dir
+    argv = [sys.executable, "-m", "motorsynergy", "collect", str(experiment), "--episodes", "10",
+            "--steps", "1000"]
+    env = {**os.environ, PROCESSES_ENV: "2"}
+    log = tmp_path / "collect.log"
+    with open(log, "wb") as handle:
+        process = subprocess.Popen(argv, stdout=handle, stderr=subprocess.STDOUT, env=env)
+        deadline = time.monotonic() + 240
+        while "checkpoint 1 (1/4)" not in log.read_text() and process.poll() is None:
+            assert time.monotonic() < deadline, log.read_text()
+            time.sleep(0.05)
+        assert process.poll() is None, log.read_text()  # still collecting
+        children = {int(pid) for pid in subprocess.run(["pgrep", "-P", str(process.pid)], capture_output=True,
+                                                        text=True).stdout.split()}
+        process.send_signal(signal.SIGINT)
+        started = time.monotonic()
+        assert process.wait(timeout=60) == 130, log.read_text()
+        assert time.monotonic() - started < 30
+    text = log.read_text()
+    assert "2 processes side by side" in text and "interrupted" in text
+    time.sleep(0.5)
+    for pid in children:  # the spawned children are gone too
+        assert not Path(f"/proc/{pid}").exists() or "zombie" in Path(f"/proc/{pid}/status").read_text().lower()
+    runs = config.run_dirs()
+    assert not [p for run in runs for p in (run / "rollouts").glob("*") if not p.name.endswith(".npz")]
+    assert subprocess.run(argv, env=env, capture_output=True).returncode == 0
+    assert all(rollout_path(run, epoch).is_file() for run in runs for epoch in range(1, 5))

@@ -4,10 +4,12 @@ Why: collection is physics-bound and single-threaded (docs/pipeline.md, 'Collect
 with several runs (``motorsynergy run --seeds 1 2 3``, ``motorsynergy collect <experiment>``, the demo, a
 GPU job that trained a run's seeds together) collected them one after the other while the other cores
 idled. Each child process runs :func:`~motorsynergy.experiments.collect.collect_run` on one run at a
-time, under that run's own lock, with single-threaded XLA and synchronous dispatch (it only evaluates
-policies), and sends its progress events back, so that the parent's :class:`Progress` shows them (lines,
-status files) as if it had collected them itself. The files are the same, bit for bit: a run's rollouts
-depend only on its checkpoints and the collection settings (tested).
+time, under that run's own lock, with single-threaded XLA on the CPU and synchronous dispatch (it only
+evaluates policies), and sends its progress events back, so that the parent's :class:`Progress` shows
+them (lines, status files) as if it had collected them itself. The files are those of collecting in one
+process on the CPU, bit for bit (tested): a run's rollouts depend only on its checkpoints and the
+collection settings. (On a GPU machine a job's own process would evaluate its policies on the GPU, whose
+float32 products may differ in the last bits; never measured, no GPU was lent.)
 
 How many processes: :func:`collect_processes` -- one per core this process may run on, one per run at
 most, and no more than ``$MOTORSYNERGY_COLLECT_PROCESSES`` (``reproduce`` sets it to each job's share of
@@ -102,8 +104,13 @@ def _start_child(events: Any, compilation_cache: bool, specs: Sequence[Any] = ()
     for spec in specs:
         gymnasium.registry.setdefault(spec.id, spec)
     signal.signal(signal.SIGINT, signal.SIG_IGN)  # the parent stops the children (files are written atomically)
+    import jax
+
     from motorsynergy.rollouts import dispatch
 
+    # the CPU, never a GPU: a child must not take a share of the GPU's memory that the job's own process holds
+    # (policy calls on 10 observations are latency-bound anyway)
+    jax.config.update("jax_platforms", "cpu")
     dispatch.prefer_single_threaded_xla()
     dispatch.prefer_sync_dispatch()  # this process only evaluates policies: synchronous calls are ~2x cheaper
     if compilation_cache:
@@ -172,6 +179,13 @@ def collect_runs(runs: Sequence[str | os.PathLike[str]], config: CollectConfig |
                 break
         return {run_label(Path(run)): future.result() for run, future in futures.items()}
     except BaseException:
+        while True:  # children that started after the last look at the queue
+            try:
+                item = events.get_nowait()
+            except (queue_module.Empty, OSError, ValueError):
+                break
+            if isinstance(item, tuple) and item[0] == "pid":
+                children.add(int(item[1]))
         for pid in children:
             try:
                 os.kill(pid, signal.SIGTERM)
