@@ -124,7 +124,10 @@ def test_ctrl_c_stops_every_child_and_a_rerun_finishes(tmp_path) -> None:
     env = {**os.environ, PROCESSES_ENV: "2"}
     log = tmp_path / "collect.log"
     with open(log, "wb") as handle:
-        process = subprocess.Popen(argv, stdout=handle, stderr=subprocess.STDOUT, env=env)
+        # SIGINT at its default in the child: a test worker (pytest-xdist) may ignore it, and Python then
+        # installs no KeyboardInterrupt handler in a child that inherits that
+        process = subprocess.Popen(argv, stdout=handle, stderr=subprocess.STDOUT, env=env,
+                                   preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL))
         deadline = time.monotonic() + 240
         while "checkpoint 1 (1/4)" not in log.read_text() and process.poll() is None:
             assert time.monotonic() < deadline, log.read_text()
