@@ -1,7 +1,7 @@
 """``motorsynergy collect RUN [--every K] [--episodes 10] [--steps 1000]``: roll out every checkpoint of a run.
 
-A thin call to :func:`motorsynergy.experiments.collect_run`. ``RUN`` may also be an
-experiment folder: every run under it (each folder with a ``run.json``) is collected.
+A thin call to :func:`motorsynergy.experiments.parallel_collect.collect_runs`. ``RUN`` may also be an
+experiment folder: every run under it (each folder with a ``run.json``) is collected, several side by side.
 Checkpoints already collected with the same settings are skipped; a missing,
 corrupt or stale rollout file is reported and collected again.
 """
@@ -18,7 +18,8 @@ from motorsynergy.rollouts.config import CollectConfig
 DESCRIPTION = (
     "Deterministic, seeded rollouts of every checkpoint of a run (rollouts/<epoch>.npz). Checkpoints "
     "already collected with the same settings are skipped; a missing, corrupt or stale file is reported "
-    "and collected again."
+    "and collected again. Several runs (an experiment folder) are collected side by side, one process per "
+    "free core; MOTORSYNERGY_COLLECT_PROCESSES=N caps the number (1: one after the other, in this process)."
 )
 
 __all__ = ["DESCRIPTION", "HELP", "OPTIONS", "add_arguments", "find_runs", "handle"]
