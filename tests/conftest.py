@@ -44,8 +44,8 @@ def pytest_configure(config) -> None:
 SLOW_MODULES = frozenset({
     "experiments/test_pipeline.py", "experiments/test_demo.py", "experiments/test_reproduce.py",
     "experiments/test_ray.py", "experiments/test_config.py", "experiments/test_live_synergy.py",
-    "experiments/test_pinned_numbers.py", "experiments/test_parallel_collect.py", "rl/test_resume.py",
-    "rl/test_training.py", "rl/test_checkpoint.py",
+    "experiments/test_pinned_numbers.py", "experiments/test_parallel_collect.py",
+    "experiments/test_follow_collect.py", "rl/test_resume.py", "rl/test_training.py", "rl/test_checkpoint.py",
     "rl/test_updates_per_call.py", "rl/test_bf16.py", "rl/test_losses.py", "rollouts/test_play.py",
     "test_reliability.py",
     "tasks/test_envs_all.py",

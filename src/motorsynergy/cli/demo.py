@@ -27,10 +27,12 @@ def handle(args: argparse.Namespace) -> int:
     prefer_single_threaded_xla()  # before JAX starts: one single-threaded XLA process per core is fastest
     from motorsynergy.experiments import Progress
     from motorsynergy.experiments.demo import run_demo
+    from motorsynergy.experiments.follow_collect import follow_processes
     from motorsynergy.experiments.parallel_collect import collect_processes
 
     run_demo(args.out, seeds=tuple(args.seeds), epochs=args.epochs, progress=Progress(verbose=args.verbose),
-             collect_processes=collect_processes(len(args.seeds)))  # each seed's run on a free core
+             collect_processes=collect_processes(len(args.seeds)),  # each seed's run on a free core
+             collect_during_training=follow_processes(len(args.seeds)))
     return 0
 
 

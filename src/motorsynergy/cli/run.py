@@ -16,6 +16,10 @@ after an interruption: finished work is skipped, the rest is done.
 The training flags are those of motorsynergy train; --config FILE (TOML, YAML, JSON) holds the
 same fields (training fields in a [train] table), and a finished run's run.json repeats that
 run: motorsynergy run --config results/x/ENV/sac/seed-1/run.json --experiment again.
+
+Several seeds' runs are collected side by side, one process per core; on a machine with three
+cores or more, checkpoints are also collected while the runs train, on the cores the training
+leaves free. MOTORSYNERGY_COLLECT_PROCESSES=N caps both (docs/pipeline.md, "Collection").
 """
 
 __all__ = ["DESCRIPTION", "HELP", "RAW_DESCRIPTION", "USAGE", "add_arguments", "handle"]
@@ -51,11 +55,14 @@ def handle(args: argparse.Namespace) -> int:
     config = build_config(PipelineConfig, values, str(args.config or "command line"), options)
     if "train" in config.stages:  # a bad id or parameter fails now, before any display
         make(config.env_id, **dict(config.train.env_kwargs)).close()
+    from motorsynergy.experiments.follow_collect import follow_processes
     from motorsynergy.experiments.parallel_collect import collect_processes
 
     stream = None if args.no_progress else sys.stdout
-    run_pipeline(config, progress=Progress(stream, verbose=args.verbose),  # the seeds' runs collected side by side
-                 collect_processes=collect_processes(len(config.run_dirs())))
+    n_runs = len(config.run_dirs())
+    # the seeds' runs collected side by side, and while they train on the cores the training leaves free
+    run_pipeline(config, progress=Progress(stream, verbose=args.verbose),
+                 collect_processes=collect_processes(n_runs), collect_during_training=follow_processes(n_runs))
     return 0
 
 

@@ -34,7 +34,7 @@ from motorsynergy.rollouts import CollectConfig, collect_policy, make_env
 from motorsynergy.rollouts.collect import COLLECT_FORMAT
 from motorsynergy.rundata import read_run_json, rollout_path, save_rollouts
 
-__all__ = ["CollectReport", "collect_run", "grid_checkpoints", "run_label", "select_checkpoints"]
+__all__ = ["CollectReport", "collect_ready", "collect_run", "grid_checkpoints", "run_label", "select_checkpoints"]
 
 
 @dataclass
@@ -190,10 +190,9 @@ def _collect_locked(run: Path, config: CollectConfig, every: int, epochs: Sequen
     pool = _EnvPool()
     try:
         for epoch, checkpoint in chosen:
-            key = f"{epoch:06d}"
+            wanted = _wanted(config, checkpoint)
             out = rollout_path(run, epoch)
-            wanted = fingerprint("rollouts", COLLECT_FORMAT, config.as_dict(), checkpoint_signature(checkpoint))
-            reason = manifest.is_current("rollouts", key, out, wanted)
+            reason = manifest.is_current("rollouts", f"{epoch:06d}", out, wanted)
             if reason is None:
                 report.skipped.append(epoch)
                 tracker.skip(f"checkpoint {epoch}")
@@ -201,18 +200,82 @@ def _collect_locked(run: Path, config: CollectConfig, every: int, epochs: Sequen
             if reason != "missing":
                 report.redone[epoch] = reason
                 tracker.redo(f"checkpoint {epoch}: {out.name} is {reason}; collecting it again")
-                manifest.forget("rollouts", key)
-            started = time.perf_counter()
-            policy = load_policy(checkpoint)
-            envs = pool.get(policy.env_id, policy.env_kwargs, config.n_episodes)
-            rollouts = collect_policy(policy, policy.env_id, policy.env_kwargs, config, epoch=epoch, envs=envs)
-            rollouts.source = run_label(run)
-            save_rollouts(out, rollouts)
-            seconds = time.perf_counter() - started
-            manifest.record("rollouts", key, out, wanted, epoch=epoch, seconds=round(seconds, 3))
+            seconds = _collect_checkpoint(run, epoch, checkpoint, config, wanted, reason, manifest, pool,
+                                          load_policy)
             report.collected.append(epoch)
             tracker.done_item(f"checkpoint {epoch}", seconds)
     finally:
         pool.close()
     tracker.finish(f"{len(report.collected)} collected, {len(report.skipped)} already done")
     return report
+
+
+def _wanted(config: CollectConfig, checkpoint: Path) -> str:
+    """The fingerprint a checkpoint's rollout file is made from: format, collection settings, checkpoint."""
+    return fingerprint("rollouts", COLLECT_FORMAT, config.as_dict(), checkpoint_signature(checkpoint))
+
+
+def _collect_checkpoint(run: Path, epoch: int, checkpoint: Path, config: CollectConfig, wanted: str,
+                        reason: str, manifest: Manifest, pool: _EnvPool,
+                        load_policy: Callable[[Path], Any]) -> float:
+    """Roll out one checkpoint, write ``rollouts/<epoch>.npz`` and record it; the seconds it took.
+
+    ``reason`` is why it is (re)collected (``"missing"``, or what was wrong with the old file).
+    """
+    key = f"{epoch:06d}"
+    if reason != "missing":
+        manifest.forget("rollouts", key)
+    started = time.perf_counter()
+    policy = load_policy(checkpoint)
+    envs = pool.get(policy.env_id, policy.env_kwargs, config.n_episodes)
+    rollouts = collect_policy(policy, policy.env_id, policy.env_kwargs, config, epoch=epoch, envs=envs)
+    rollouts.source = run_label(run)
+    out = rollout_path(run, epoch)
+    save_rollouts(out, rollouts)
+    seconds = time.perf_counter() - started
+    manifest.record("rollouts", key, out, wanted, epoch=epoch, seconds=round(seconds, 3))
+    return seconds
+
+
+def collect_ready(run: str | os.PathLike[str], config: CollectConfig, *, every: int = 1,
+                  should_stop: Callable[[], bool] = lambda: False, pool: _EnvPool | None = None,
+                  load_policy: Callable[[Path], Any] | None = None,
+                  list_checkpoints: Callable[[Path], list[tuple[int, Path]]] | None = None) -> list[int]:
+    """Collect the grid checkpoints of ``run`` that exist now and lack a current rollout file, **without
+    taking the run's lock**; the epochs collected.
+
+    Only for collecting while the run trains (:mod:`motorsynergy.experiments.follow_collect`): the
+    pipeline that started the training holds the experiment's lock and its trainer the run's, so no
+    other command writes this run, and the trainer writes only ``checkpoints/`` (each one renamed into
+    place complete), ``run.json`` and ``progress.csv``. A run whose ``run.json`` does not name its
+    checkpoint grid yet is left for the next call. ``should_stop`` is asked before each checkpoint.
+    """
+    run = Path(run)
+    if not (run / "run.json").is_file():
+        return []
+    grid = read_run_json(run).get("config")
+    if not isinstance(grid, dict) or not isinstance(grid.get("checkpoint_every"), int):
+        return []
+    if load_policy is None or list_checkpoints is None:
+        from motorsynergy import rl
+
+        load_policy = load_policy or rl.load_policy
+        list_checkpoints = list_checkpoints or rl.list_checkpoints
+    chosen = select_checkpoints(grid_checkpoints(list_checkpoints(run), run), every=every)
+    manifest = Manifest(run)
+    own_pool = pool is None
+    pool = pool or _EnvPool()
+    collected: list[int] = []
+    try:
+        for epoch, checkpoint in chosen:
+            if should_stop():
+                break
+            wanted = _wanted(config, checkpoint)
+            reason = manifest.is_current("rollouts", f"{epoch:06d}", rollout_path(run, epoch), wanted)
+            if reason is not None:
+                _collect_checkpoint(run, epoch, checkpoint, config, wanted, reason, manifest, pool, load_policy)
+                collected.append(epoch)
+    finally:
+        if own_pool:
+            pool.close()
+    return collected

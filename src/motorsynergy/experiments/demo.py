@@ -91,15 +91,18 @@ def run_demo(
     epochs: int = 20,
     progress: Progress | None = None,
     collect_processes: int = 1,
+    collect_during_training: int = 0,
 ) -> DemoResult:
     """Run (or finish, or just re-print) the demo in experiment folder ``out``; print how synergy developed.
 
-    ``collect_processes``: see :func:`~motorsynergy.experiments.pipeline.run_pipeline` (``motorsynergy demo``
-    collects its seeds side by side, one process per free core).
+    ``collect_processes``, ``collect_during_training``: see
+    :func:`~motorsynergy.experiments.pipeline.run_pipeline` (``motorsynergy demo`` collects its seeds side
+    by side, one process per free core, and while they train where the training leaves a core free).
     """
     progress = progress or Progress()
     config = demo_config(out, seeds=seeds, epochs=epochs)
-    report = run_pipeline(config, progress=progress, collect_processes=collect_processes)
+    report = run_pipeline(config, progress=progress, collect_processes=collect_processes,
+                          collect_during_training=collect_during_training)
     table = development_table(config)
     _print_table(table, progress)
     if len(table) >= 2:

@@ -56,15 +56,19 @@ def run_job(job: Job, progress: Progress | None = None) -> Any:
     """Train, collect and analyse one (run, seed); the caller holds the experiment's lock.
 
     A job that trained several seeds (``--vmap-seeds``) collects its runs side by side on its share of the
-    cores (``$MOTORSYNERGY_COLLECT_PROCESSES``, set by :func:`worker_env`); a worker process is a
-    ``__main__`` program, so it may start the child processes that takes.
+    cores (``$MOTORSYNERGY_COLLECT_PROCESSES``, set by :func:`worker_env`), and a job whose share leaves
+    cores beside its training collects its checkpoints while it trains
+    (:func:`~motorsynergy.experiments.follow_collect.follow_processes`); a worker process is a ``__main__``
+    program, so it may start the child processes that takes.
     """
+    from motorsynergy.experiments.follow_collect import follow_processes
     from motorsynergy.experiments.parallel_collect import collect_processes
     from motorsynergy.experiments.pipeline import run_pipeline
 
     config = dataclasses.replace(job.config, stages=JOB_STAGES)
     return run_pipeline(config, progress=progress, lock=False,
-                        collect_processes=collect_processes(len(job.run_dirs)))
+                        collect_processes=collect_processes(len(job.run_dirs)),
+                        collect_during_training=follow_processes(len(job.run_dirs)))
 
 
 def job_fingerprint(job: Job) -> str:

@@ -52,25 +52,45 @@ def usable_cores() -> int:
         return os.cpu_count() or 1
 
 
+def collect_cap(limit: int) -> int:
+    """``limit`` lowered to ``$MOTORSYNERGY_COLLECT_PROCESSES`` when that is set (a malformed value is ignored).
+
+    >>> collect_cap(4) <= 4
+    True
+    """
+    cap = os.environ.get(PROCESSES_ENV, "").strip()
+    if cap:
+        try:
+            return min(int(limit), max(1, int(cap)))
+        except ValueError:
+            pass  # a malformed cap is ignored: it only ever lowers the count
+    return int(limit)
+
+
 def collect_processes(n_runs: int) -> int:
     """Processes for collecting ``n_runs`` runs: ``min(n_runs, usable cores, $MOTORSYNERGY_COLLECT_PROCESSES)``.
 
     >>> collect_processes(1)
     1
     """
-    limit = usable_cores()
-    cap = os.environ.get(PROCESSES_ENV, "").strip()
-    if cap:
-        try:
-            limit = min(limit, max(1, int(cap)))
-        except ValueError:
-            pass  # a malformed cap is ignored: it only ever lowers the count
-    return max(1, min(int(n_runs), limit))
+    return max(1, min(int(n_runs), collect_cap(usable_cores())))
 
 
 def _specs_for_children(runs: Sequence[Path]) -> list[Any] | None:
-    """Gymnasium's specs of the runs' env ids, for a fresh child to register; None when a child could not
-    build the same envs.
+    """Gymnasium's specs of the runs' env ids (from their ``run.json``), for a fresh child to register; None
+    when a child could not build the same envs (:func:`_specs_for_ids`) or a ``run.json`` is unreadable."""
+    from motorsynergy.rundata import read_run_json
+
+    try:
+        ids = {str(read_run_json(run)["env_id"]) for run in runs}
+    except Exception:  # an unreadable run.json (collect_run reports it)
+        return None
+    return _specs_for_ids(ids)
+
+
+def _specs_for_ids(env_ids: Sequence[str] | set[str]) -> list[Any] | None:
+    """Gymnasium's specs of ``env_ids``, for a fresh child to register; None when a child could not build
+    the same envs.
 
     A child knows every id of :mod:`motorsynergy.tasks` and Gymnasium from its imports, but not an id
     registered at run time (a test env, a user's ``gymnasium.register``): those specs are handed over,
@@ -81,16 +101,14 @@ def _specs_for_children(runs: Sequence[Path]) -> list[Any] | None:
 
     import gymnasium
 
-    from motorsynergy.rundata import read_run_json
     from motorsynergy.tasks.terms import added_term_keys
 
     if added_term_keys():
         return None
     try:
-        ids = {str(read_run_json(run)["env_id"]) for run in runs}
-        specs = [gymnasium.registry[env_id] for env_id in sorted(ids) if env_id in gymnasium.registry]
+        specs = [gymnasium.registry[env_id] for env_id in sorted(set(env_ids)) if env_id in gymnasium.registry]
         pickle.dumps(specs)
-    except Exception:  # an unreadable run.json (collect_run reports it), or a spec that does not pickle
+    except Exception:  # a spec that does not pickle
         return None
     return specs
 

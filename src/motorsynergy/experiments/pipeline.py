@@ -7,7 +7,9 @@ Each stage skips what is complete and current and redoes what is missing or stal
   complete checkpoint; a run trained with a *different* config is an error (retraining
   would destroy it), with the differences named.
 * **collect** — :func:`motorsynergy.experiments.collect.collect_run` per run (side by side in child processes
-  when asked: :mod:`motorsynergy.experiments.parallel_collect`).
+  when asked: :mod:`motorsynergy.experiments.parallel_collect`); when asked, too, child processes collect
+  each grid checkpoint while the runs still train (:mod:`motorsynergy.experiments.follow_collect`), and the
+  stage skips those.
 * **analyze**, **summarize** — :mod:`motorsynergy.experiments.analyze`.
 * **report** — ``report.html`` (:mod:`motorsynergy.experiments.report`).
 
@@ -26,10 +28,11 @@ same experiment fails at once, naming the first.
 
 from __future__ import annotations
 
+import contextlib
 import dataclasses
 import math
 import time
-from collections.abc import Mapping
+from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -137,7 +140,13 @@ def epoch_reporter(progress: Progress, label: str, epochs: int, start_epoch: int
     return progress_fn
 
 
-def _train_stage(config: PipelineConfig, progress: Progress, report: PipelineReport, tracking: Tracking) -> None:
+_Around = Callable[[], contextlib.AbstractContextManager[Any]]
+
+
+def _train_stage(config: PipelineConfig, progress: Progress, report: PipelineReport, tracking: Tracking,
+                 during_training: _Around = contextlib.nullcontext) -> None:
+    """Train (or resume) the seeds that need it; ``during_training()`` is entered around the training
+    itself, after this stage's manifest records are written (collection while training)."""
     from motorsynergy.rl import list_checkpoints, train
 
     wanted = _learning_part(_train_config(config, config.seeds, resume=False))
@@ -179,15 +188,16 @@ def _train_stage(config: PipelineConfig, progress: Progress, report: PipelineRep
             manifest.data.setdefault("train", {})["config"] = {"fingerprint": made_from, "config": wanted}
             manifest.save()
     # seeds that stopped at the same epoch train together (one process, vmapped over seeds)
-    for epochs_done, seeds in sorted(groups.items()):
-        started = time.perf_counter()
-        label = f"{config.env_id}/{config.algo}/seed-" + ",".join(str(s) for s in seeds)
-        progress_fn = tracking.progress_fn(epoch_reporter(progress, label, int(config.epochs), epochs_done))
-        # resume=True also starts fresh runs that have no checkpoint yet
-        train(_train_config(config, tuple(seeds), resume=True), progress_fn=progress_fn)
-        report.trained.extend(seeds)
-        for seed in seeds:
-            tracker.done_item(f"seed {seed}", (time.perf_counter() - started) / len(seeds))
+    with during_training():
+        for epochs_done, seeds in sorted(groups.items()):
+            started = time.perf_counter()
+            label = f"{config.env_id}/{config.algo}/seed-" + ",".join(str(s) for s in seeds)
+            progress_fn = tracking.progress_fn(epoch_reporter(progress, label, int(config.epochs), epochs_done))
+            # resume=True also starts fresh runs that have no checkpoint yet
+            train(_train_config(config, tuple(seeds), resume=True), progress_fn=progress_fn)
+            report.trained.extend(seeds)
+            for seed in seeds:
+                tracker.done_item(f"seed {seed}", (time.perf_counter() - started) / len(seeds))
     tracker.finish()
 
 
@@ -230,7 +240,8 @@ def check_before_training(config: PipelineConfig) -> None:
 
 
 def run_pipeline(config: PipelineConfig, *, progress: Progress | None = None, tracking: Tracking | None = None,
-                 lock: bool = True, collect_processes: int = 1) -> PipelineReport:
+                 lock: bool = True, collect_processes: int = 1,
+                 collect_during_training: int = 0) -> PipelineReport:
     """Run the stages of ``config`` (default: all four); a second call redoes nothing that is current.
 
     ``tracking`` (default: the backends of ``config.log``) also receives every epoch row and, after
@@ -242,7 +253,11 @@ def run_pipeline(config: PipelineConfig, *, progress: Progress | None = None, tr
 
     ``collect_processes`` > 1 collects that many runs side by side in child processes
     (:mod:`motorsynergy.experiments.parallel_collect`; the ``motorsynergy`` commands pass one per free
-    core). Only a caller under ``if __name__ == "__main__":`` should ask for it.
+    core). ``collect_during_training`` > 0 starts that many child processes that collect each grid
+    checkpoint while the runs train (:mod:`motorsynergy.experiments.follow_collect`; the commands pass
+    :func:`~motorsynergy.experiments.follow_collect.follow_processes`: the cores the training leaves free).
+    The files are the same either way. Only a caller under ``if __name__ == "__main__":`` should ask for
+    either.
     """
     progress = progress or Progress()
     if "train" in config.stages and {"collect", "analyze"} & set(config.stages):
@@ -254,21 +269,28 @@ def run_pipeline(config: PipelineConfig, *, progress: Progress | None = None, tr
         tracking = Tracking(config.log, config=config_to_dict(config) if config.log else None)
     try:
         if not lock:
-            return _run_stages(config, progress, tracking, collect_processes)
+            return _run_stages(config, progress, tracking, collect_processes, collect_during_training)
         with folder_lock(config.experiment_dir, what=f"experiment {config.experiment_dir}"):
-            return _run_stages(config, progress, tracking, collect_processes)
+            return _run_stages(config, progress, tracking, collect_processes, collect_during_training)
     finally:
         if own_tracking:
             tracking.close()
 
 
 def _run_stages(config: PipelineConfig, progress: Progress, tracking: Tracking,
-                collect_processes: int = 1) -> PipelineReport:
+                collect_processes: int = 1, collect_during_training: int = 0) -> PipelineReport:
     report = PipelineReport()
     started = time.perf_counter()
-    if "train" in config.stages:
-        _train_stage(config, progress, report, tracking)
     runs = config.run_dirs()
+    if "train" in config.stages:
+        during_training: _Around = contextlib.nullcontext
+        if "collect" in config.stages and collect_during_training > 0:
+            from motorsynergy.experiments.follow_collect import collect_while_training
+
+            def during_training() -> contextlib.AbstractContextManager[Any]:
+                return collect_while_training(runs, [config.env_id], config.collect, every=config.collect_every,
+                                              progress=progress, processes=collect_during_training)
+        _train_stage(config, progress, report, tracking, during_training)
     if "collect" in config.stages:
         report.collected.update(collect_runs(runs, config.collect, every=config.collect_every, progress=progress,
                                              processes=collect_processes))
