@@ -18,7 +18,6 @@ import textwrap
 import time
 from pathlib import Path
 
-import numpy as np
 import pytest
 
 from motorsynergy.experiments import PipelineConfig, Progress, follow_collect, run_pipeline
@@ -28,8 +27,8 @@ from motorsynergy.experiments.manifest import Manifest
 from motorsynergy.experiments.parallel_collect import PROCESSES_ENV
 from motorsynergy.rl import SACConfig, TrainConfig
 from motorsynergy.rollouts import CollectConfig
-from motorsynergy.rundata import load_rollouts, rollout_path
-from rollout_helpers import register_test_env
+from motorsynergy.rundata import rollout_path
+from rollout_helpers import assert_same_rollouts, register_test_env
 
 COLLECT = CollectConfig(n_episodes=3, n_steps=60, seed=500)
 
@@ -74,15 +73,6 @@ def _wait_for_record(run: Path, epoch: int, seconds: float = 120.0) -> None:
         time.sleep(0.05)
 
 
-def _assert_same_rollouts(a: Path, b: Path, epochs: tuple[int, ...]) -> None:
-    for epoch in epochs:
-        x, y = load_rollouts(rollout_path(a, epoch)), load_rollouts(rollout_path(b, epoch))
-        for name in ("actions", "applied_actions", "observations", "lengths", "reset_seeds"):
-            np.testing.assert_array_equal(getattr(x, name), getattr(y, name))
-        assert x.info.keys() == y.info.keys()
-        assert all(np.array_equal(x.info[k], y.info[k], equal_nan=True) for k in x.info)
-
-
 def test_grid_checkpoints_are_collected_as_they_appear_bit_for_bit(trained, tmp_path) -> None:
     reference = _copy(trained, tmp_path / "ref")
     assert collect_run(reference, COLLECT, progress=Progress(None)).collected == [2, 3]
@@ -101,7 +91,7 @@ def test_grid_checkpoints_are_collected_as_they_appear_bit_for_bit(trained, tmp_
     assert not multiprocessing.active_children()
     assert "collecting checkpoints while training (1 process)" in lines
     assert lines[-1] == "2 checkpoints collected while training"
-    _assert_same_rollouts(reference, run, (2, 3))
+    assert_same_rollouts(reference, run, (2, 3))
     after = collect_run(run, COLLECT, progress=Progress(None))  # the collect stage that follows: all current
     assert after.collected == [] and after.skipped == [2, 3]
 
@@ -136,7 +126,7 @@ def test_a_killed_pipeline_leaves_no_child_polling(trained, tmp_path) -> None:
     code = textwrap.dedent(f"""
         import multiprocessing, os, signal, sys, time
         sys.path.insert(0, {str(Path(__file__).parents[1])!r})
-        from rollout_helpers import register_test_env
+        from rollout_helpers import assert_same_rollouts, register_test_env
         from motorsynergy.experiments.follow_collect import collect_while_training
         from motorsynergy.experiments.progress import Progress
         from motorsynergy.rollouts import CollectConfig
@@ -185,4 +175,4 @@ def test_a_pipeline_collecting_while_training_writes_the_same_files(tmp_path) ->
         assert sorted(report.collected[label].collected + report.collected[label].skipped) == [1, 2]
         assert any("collected while training" in e.detail for e in events) == bool(follow)
         runs.append(run)
-    _assert_same_rollouts(runs[0], runs[1], (1, 2))
+    assert_same_rollouts(runs[0], runs[1], (1, 2))

@@ -9,7 +9,6 @@ from __future__ import annotations
 import shutil
 from pathlib import Path
 
-import numpy as np
 import pytest
 
 from motorsynergy import MotorsynergyError
@@ -23,8 +22,8 @@ from motorsynergy.experiments.parallel_collect import (
 )
 from motorsynergy.rl import SACConfig, TrainConfig
 from motorsynergy.rollouts import CollectConfig
-from motorsynergy.rundata import load_rollouts, rollout_path
-from rollout_helpers import register_test_env
+from motorsynergy.rundata import rollout_path
+from rollout_helpers import assert_same_rollouts, register_test_env
 
 COLLECT = CollectConfig(n_episodes=3, n_steps=60, seed=500)
 EPOCHS = (1, 2)
@@ -61,12 +60,7 @@ def test_side_by_side_equals_one_by_one_bit_for_bit(experiment, tmp_path) -> Non
     assert sum(e.action == "finish" for e in events) == 2
     assert any("2 processes side by side" in e.detail for e in events)
     for a, b in zip(alone, together, strict=True):
-        for epoch in EPOCHS:
-            x, y = load_rollouts(rollout_path(a, epoch)), load_rollouts(rollout_path(b, epoch))
-            for name in ("actions", "applied_actions", "observations", "lengths", "reset_seeds"):
-                np.testing.assert_array_equal(getattr(x, name), getattr(y, name))
-            assert x.info.keys() == y.info.keys()
-            assert all(np.array_equal(x.info[k], y.info[k], equal_nan=True) for k in x.info)
+        assert_same_rollouts(a, b, EPOCHS)
     again = collect_runs(together, COLLECT, progress=Progress(None), processes=2)  # all current: nothing redone
     assert all(not r.collected and r.skipped == list(EPOCHS) for r in again.values())
 

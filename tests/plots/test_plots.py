@@ -107,6 +107,34 @@ def test_development_has_three_y_axes_per_series(groups):
     assert ylabels
 
 
+def test_development_third_axis_clears_the_second_axis_ticks_and_label(groups, tmp_path):
+    """The PI spine stands right of the P axis's tick labels and label: on several panels, and on one narrow
+    panel whose P ticks are wide (the demo's, -1200 to -200, ran into the spine at a fixed offset)."""
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+
+    wide = make_synthetic_experiment(tmp_path / "wide", seeds=SEEDS, checkpoints=CHECKPOINTS, every=EVERY,
+                                     envs=ENVS[:1])
+    for table in wide.rglob("synergy.csv"):
+        with open(table, newline="") as handle:
+            rows = list(csv.DictReader(handle))
+        for i, row in enumerate(rows[::-1]):  # training order; the demo's ranges: P ticks -1400 ... -200
+            f = i / (len(rows) - 1)
+            row.update({"P": str(-1190.0 + 990.0 * f), "PI": str(-50.0 - 470.0 * f),
+                        "Surface Area": str(5.5 + 2.5 * f)})
+        with open(table, "w", newline="") as handle:
+            writer = csv.DictWriter(handle, fieldnames=list(rows[0]))
+            writer.writeheader()
+            writer.writerows(rows)
+    for some in (groups_from([wide]), groups):
+        fig = draw("development", some)
+        renderer = FigureCanvasAgg(fig).get_renderer()
+        fig.draw(renderer)  # the layout of a saved figure
+        n = len(fig.axes) // 3
+        twins = fig.axes[n:]  # per panel: the P twin, then the PI twin
+        for right, third in zip(twins[0::2], twins[1::2], strict=True):
+            assert right.yaxis.get_tightbbox(renderer).x1 <= third.spines["right"].get_window_extent(renderer).x0
+
+
 def test_stopping_curves_follow_the_prefix_definitions(experiment, groups):
     fig = draw("stopping", groups)
     axes = _main_axes(fig)

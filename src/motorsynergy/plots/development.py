@@ -19,6 +19,7 @@ is negative; dividing by max |P| keeps the direction).
 from __future__ import annotations
 
 from collections.abc import Sequence
+from typing import Any
 
 import numpy as np
 from matplotlib import cm, colors
@@ -131,6 +132,22 @@ def r2_curves(run: Run, *, definition: str = "reference") -> Figure:
     return fig
 
 
+def _beside(fig: Figure, ax: Any, right: Any, third: Any, gap_points: float = 6.0) -> None:
+    """Put ``third``'s spine just outside ``right``'s ticks, tick labels and label, so that none overlap.
+
+    A fixed offset (it was 1.36 axes widths) fits one panel width and one tick-label length only: on a single
+    narrow panel the right axis's label sat on the third spine. The offset is measured instead, in points
+    from the axes' edge, which a later layout of the figure keeps.
+    """
+    if not hasattr(fig.canvas, "get_renderer"):  # a bare Figure: measure with Agg (saving picks its own canvas)
+        from matplotlib.backends.backend_agg import FigureCanvasAgg
+
+        FigureCanvasAgg(fig)
+    renderer = fig.canvas.get_renderer()
+    extent = right.yaxis.get_tightbbox(renderer).x1 - ax.get_window_extent(renderer).x1
+    third.spines["right"].set_position(("outward", extent * 72.0 / fig.dpi + gap_points))
+
+
 @styled
 def synergy_development(groups: Sequence[Group], *, performance: str = "P") -> Figure:
     """SA with P and PI over training, one panel per series (D.3, D.9): three y axes, mean ± std.
@@ -143,7 +160,6 @@ def synergy_development(groups: Sequence[Group], *, performance: str = "P") -> F
     for ax, s in zip(axes, series, strict=True):
         right = ax.twinx()
         third = ax.twinx()
-        third.spines["right"].set_position(("axes", 1.36))
         for a in (right, third):
             a.spines["right"].set_visible(True)
             a.grid(False)
@@ -164,6 +180,7 @@ def synergy_development(groups: Sequence[Group], *, performance: str = "P") -> F
         ax.set_ylabel(LABELS["SA"], color=color(2))
         right.set_ylabel(LABELS[p_name], color=color(0))
         third.set_ylabel(f"{pi_name} = {p_name}/E (return/rad)", color=color(1))  # short: the third axis
+        _beside(fig, ax, right, third)
         ax.set_title(s.label)
         # below the axes, where it covers no band
         ax.legend(lines, [line.get_label() for line in lines], loc="upper center", bbox_to_anchor=(0.5, -0.22),
