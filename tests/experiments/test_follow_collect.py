@@ -176,3 +176,24 @@ def test_a_pipeline_collecting_while_training_writes_the_same_files(tmp_path) ->
         assert any("collected while training" in e.detail for e in events) == bool(follow)
         runs.append(run)
     assert_same_rollouts(runs[0], runs[1], (1, 2))
+
+
+def test_motorsynergy_run_collects_while_training_where_cores_are_free(monkeypatch, tmp_path, capsys) -> None:
+    """The command's wiring: with cores to spare (here pretended), ``run`` starts the child and says so."""
+    from motorsynergy.cli import main
+
+    monkeypatch.setattr(follow_collect, "usable_cores", lambda: 4)
+    monkeypatch.delenv(PROCESSES_ENV, raising=False)
+    analysis = {"window": "fixed", "start": 0, "length": 40, "desired_dist": None, "x_speed_index": None,
+                "n_episodes": 3, "n_components": 3}
+    assert main(["run", "--env", register_test_env(), "--seeds", "1", "--epochs", "2", "--checkpoint-every", "1",
+                 "--experiment", "cli", "--results", str(tmp_path), "--epoch-length", "200", "--batch-size", "16",
+                 "--warmup-steps", "100", "--buffer-size", "1000", "--eval-episodes", "0", "--hidden", "8",
+                 "--episodes", "3", "--steps", "60", "--analysis", json.dumps(analysis)]) == 0
+    out = capsys.readouterr().out
+    assert "collecting checkpoints while training (1 process)" in out
+    assert "checkpoints collected while training" in out
+    assert not multiprocessing.active_children()
+    run = tmp_path / "cli" / register_test_env() / "sac" / "seed-1"
+    assert rollout_path(run, 1).is_file() and rollout_path(run, 2).is_file() and (run / "synergy.csv").is_file()
+
