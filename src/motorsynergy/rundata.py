@@ -307,8 +307,8 @@ def save_rollouts(path: str | os.PathLike[str], rollouts: Rollouts, *, compress:
     arrays.update({f"info/{k}": np.asarray(v) for k, v in rollouts.info.items()})
     arrays.update({f"stats/{k}": np.asarray(v, dtype=np.float64) for k, v in rollouts.stats.items()})
     # stored by default, not deflated: float64 trajectories shrink by only ~15 % (HalfCheetah, 10 x 1000
-    # steps: 3.05 -> 2.57 MB) at ~17x the write time (150 vs 9 ms), ~1 % of a quick plan's job (docs/benchmarks.md,
-    # section 13)
+    # steps: 3.05 -> 2.59 MB) at ~18x the write time (184 vs 10 ms), ~1 % of a quick plan's job
+    # (docs/benchmarks.md, section 13)
     return save_npz(path, arrays, compress=compress)
 
 

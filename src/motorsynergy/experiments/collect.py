@@ -93,15 +93,39 @@ def grid_checkpoints(
     >>> [e for e, _ in grid_checkpoints([(e, Path(str(e))) for e in (2, 3, 4, 6, 7)], run)]
     [2, 4, 6, 7]
     """
-    run = Path(run)
-    if not (run / "run.json").is_file():
+    return _on_grid(checkpoints, _grid(Path(run)))
+
+
+def _on_grid(checkpoints: Sequence[tuple[int, Path]], grid: tuple[int, Any] | None) -> list[tuple[int, Path]]:
+    """The checkpoints whose epoch is on ``grid`` (``(checkpoint_every, final epoch)``); all when it is None."""
+    if grid is None:
         return list(checkpoints)
+    every, final = grid
+    return [(e, p) for e, p in checkpoints if e % every == 0 or e == final]
+
+
+def _grid(run: Path) -> tuple[int, Any] | None:
+    """``(checkpoint_every, epochs)`` from the run's ``run.json``, or None when it names no grid (yet)."""
+    if not (run / "run.json").is_file():
+        return None
     config = read_run_json(run).get("config")
     every = config.get("checkpoint_every") if isinstance(config, dict) else None
-    final = config.get("epochs") if isinstance(config, dict) else None
     if not isinstance(every, int) or every < 1:
-        return list(checkpoints)
-    return [(e, p) for e, p in checkpoints if e % every == 0 or e == final]
+        return None
+    return every, config.get("epochs")
+
+
+def _rl_functions(load_policy: Callable[[Path], Any] | None,
+                  list_checkpoints: Callable[[Path], list[tuple[int, Path]]] | None
+                  ) -> tuple[Callable[[Path], Any], Callable[[Path], list[tuple[int, Path]]]]:
+    """The given functions, or the rl layer's :func:`~motorsynergy.rl.load_policy` and
+    :func:`~motorsynergy.rl.list_checkpoints` (imported only when needed: they bring JAX)."""
+    if load_policy is None or list_checkpoints is None:
+        from motorsynergy import rl
+
+        load_policy = load_policy or rl.load_policy
+        list_checkpoints = list_checkpoints or rl.list_checkpoints
+    return load_policy, list_checkpoints
 
 
 class _EnvPool:
@@ -156,11 +180,7 @@ def collect_run(
     run = Path(run)
     config = config or CollectConfig()
     progress = progress or Progress()
-    if load_policy is None or list_checkpoints is None:
-        from motorsynergy import rl
-
-        load_policy = load_policy or rl.load_policy
-        list_checkpoints = list_checkpoints or rl.list_checkpoints
+    load_policy, list_checkpoints = _rl_functions(load_policy, list_checkpoints)
     if not run.is_dir():
         raise MotorsynergyError("run folder not found", where=str(run), fix="check the path, or train it first")
     with folder_lock(run, what=f"run {run}"):
@@ -190,16 +210,15 @@ def _collect_locked(run: Path, config: CollectConfig, every: int, epochs: Sequen
     pool = _EnvPool()
     try:
         for epoch, checkpoint in chosen:
-            wanted = _wanted(config, checkpoint)
-            out = rollout_path(run, epoch)
-            reason = manifest.is_current("rollouts", f"{epoch:06d}", out, wanted)
+            wanted, reason = _to_do(manifest, run, epoch, checkpoint, config)
             if reason is None:
                 report.skipped.append(epoch)
                 tracker.skip(f"checkpoint {epoch}")
                 continue
             if reason != "missing":
                 report.redone[epoch] = reason
-                tracker.redo(f"checkpoint {epoch}: {out.name} is {reason}; collecting it again")
+                name = rollout_path(run, epoch).name
+                tracker.redo(f"checkpoint {epoch}: {name} is {reason}; collecting it again")
             seconds = _collect_checkpoint(run, epoch, checkpoint, config, wanted, reason, manifest, pool,
                                           load_policy)
             report.collected.append(epoch)
@@ -210,9 +229,12 @@ def _collect_locked(run: Path, config: CollectConfig, every: int, epochs: Sequen
     return report
 
 
-def _wanted(config: CollectConfig, checkpoint: Path) -> str:
-    """The fingerprint a checkpoint's rollout file is made from: format, collection settings, checkpoint."""
-    return fingerprint("rollouts", COLLECT_FORMAT, config.as_dict(), checkpoint_signature(checkpoint))
+def _to_do(manifest: Manifest, run: Path, epoch: int, checkpoint: Path,
+           config: CollectConfig) -> tuple[str, str | None]:
+    """The fingerprint the checkpoint's rollout file is made from (format, collection settings, checkpoint),
+    and why it must be collected (``"missing"``, or what is wrong with the file), None when it is current."""
+    wanted = fingerprint("rollouts", COLLECT_FORMAT, config.as_dict(), checkpoint_signature(checkpoint))
+    return wanted, manifest.is_current("rollouts", f"{epoch:06d}", rollout_path(run, epoch), wanted)
 
 
 def _collect_checkpoint(run: Path, epoch: int, checkpoint: Path, config: CollectConfig, wanted: str,
@@ -251,17 +273,11 @@ def collect_ready(run: str | os.PathLike[str], config: CollectConfig, *, every: 
     checkpoint grid yet is left for the next call. ``should_stop`` is asked before each checkpoint.
     """
     run = Path(run)
-    if not (run / "run.json").is_file():
+    grid = _grid(run)
+    if grid is None:
         return []
-    grid = read_run_json(run).get("config")
-    if not isinstance(grid, dict) or not isinstance(grid.get("checkpoint_every"), int):
-        return []
-    if load_policy is None or list_checkpoints is None:
-        from motorsynergy import rl
-
-        load_policy = load_policy or rl.load_policy
-        list_checkpoints = list_checkpoints or rl.list_checkpoints
-    chosen = select_checkpoints(grid_checkpoints(list_checkpoints(run), run), every=every)
+    load_policy, list_checkpoints = _rl_functions(load_policy, list_checkpoints)
+    chosen = select_checkpoints(_on_grid(list_checkpoints(run), grid), every=every)
     manifest = Manifest(run)
     own_pool = pool is None
     pool = pool or _EnvPool()
@@ -270,8 +286,7 @@ def collect_ready(run: str | os.PathLike[str], config: CollectConfig, *, every: 
         for epoch, checkpoint in chosen:
             if should_stop():
                 break
-            wanted = _wanted(config, checkpoint)
-            reason = manifest.is_current("rollouts", f"{epoch:06d}", rollout_path(run, epoch), wanted)
+            wanted, reason = _to_do(manifest, run, epoch, checkpoint, config)
             if reason is not None:
                 _collect_checkpoint(run, epoch, checkpoint, config, wanted, reason, manifest, pool, load_policy)
                 collected.append(epoch)

@@ -82,9 +82,8 @@ def _follow_in_child(runs: Sequence[str], config: CollectConfig, every: int, sto
                     continue
                 try:
                     epochs = collect_ready(run, config, every=every, should_stop=stop.is_set, pool=pool)
-                except Exception as exc:  # the collect stage meets it again and reports it properly
+                except Exception:  # the collect stage meets it again and reports it properly
                     given_up.add(run)
-                    events.put(("error", run, f"{type(exc).__name__}: {exc}"))
                     continue
                 if epochs:
                     worked = True
@@ -93,7 +92,6 @@ def _follow_in_child(runs: Sequence[str], config: CollectConfig, every: int, sto
                 stop.wait(POLL_SECONDS)
     finally:
         pool.close()
-        events.put(("end", os.getpid()))
 
 
 @contextlib.contextmanager
