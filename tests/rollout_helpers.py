@@ -80,13 +80,17 @@ def rowwise_policy(obs):
     return np.tanh(0.7 * obs[:, 2:8] - 0.3 * obs[:, 11:17])
 
 
+def assert_same_rollout_arrays(x, y, *, equal_nan: bool = True) -> None:
+    """Two ``Rollouts`` hold the same arrays, bit for bit (``equal_nan``: NaNs, past an episode's end, match)."""
+    for name in ("actions", "applied_actions", "observations", "lengths", "reset_seeds"):
+        np.testing.assert_array_equal(getattr(x, name), getattr(y, name))
+    assert x.info.keys() == y.info.keys()
+    assert all(np.array_equal(x.info[k], y.info[k], equal_nan=equal_nan) for k in x.info)
+
+
 def assert_same_rollouts(a, b, epochs) -> None:
     """The rollout files of run folders ``a`` and ``b`` hold the same arrays at each of ``epochs``, bit for bit."""
     from motorsynergy.rundata import load_rollouts, rollout_path
 
     for epoch in epochs:
-        x, y = load_rollouts(rollout_path(a, epoch)), load_rollouts(rollout_path(b, epoch))
-        for name in ("actions", "applied_actions", "observations", "lengths", "reset_seeds"):
-            np.testing.assert_array_equal(getattr(x, name), getattr(y, name))
-        assert x.info.keys() == y.info.keys()
-        assert all(np.array_equal(x.info[k], y.info[k], equal_nan=True) for k in x.info)
+        assert_same_rollout_arrays(load_rollouts(rollout_path(a, epoch)), load_rollouts(rollout_path(b, epoch)))

@@ -7,6 +7,7 @@ import pytest
 
 from motorsynergy import MotorsynergyError
 from motorsynergy.rundata import Rollouts, episode_stats, load_rollouts, rollout_path, save_rollouts
+from rollout_helpers import assert_same_rollout_arrays
 
 
 def _rollouts(n=3, length=5, d=2):
@@ -56,10 +57,7 @@ def test_rollout_files_are_stored_and_deflated_ones_still_load(tmp_path):
     old.write_bytes(buffer.getvalue())
     with zipfile.ZipFile(old) as archive:
         assert {info.compress_type for info in archive.infolist()} == {zipfile.ZIP_DEFLATED}
-    a, b = load_rollouts(path), load_rollouts(old)
-    for name in ("actions", "applied_actions", "observations", "lengths", "reset_seeds"):
-        np.testing.assert_array_equal(getattr(a, name), getattr(b, name))
-    assert a.info.keys() == b.info.keys() and all(np.array_equal(a.info[k], b.info[k]) for k in a.info)
+    assert_same_rollout_arrays(load_rollouts(path), load_rollouts(old), equal_nan=False)
 
 
 def test_episode_stats_sums_each_episode_over_its_own_length():
