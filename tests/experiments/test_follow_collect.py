@@ -96,6 +96,22 @@ def test_grid_checkpoints_are_collected_as_they_appear_bit_for_bit(trained, tmp_
     assert after.collected == [] and after.skipped == [2, 3]
 
 
+def test_the_collect_stage_reports_current_files_first_and_counts_only_the_rest_as_left(trained, tmp_path) -> None:
+    """Checkpoint 2 collected already (as while training), 1 and 3 not: the stage says 2 is done before it
+    collects anything, and the time left after the first collection counts one checkpoint, not two."""
+    run = _copy(trained, tmp_path / "run")
+    assert collect_run(run, COLLECT, epochs=[2], progress=Progress(None)).collected == [2]
+    events = []
+    report = collect_run(run, COLLECT, all_checkpoints=True, progress=Progress(None, on_event=events.append))
+    assert report.skipped == [2] and report.collected == [1, 3]
+    items = [e for e in events if e.action in ("skip", "done")]
+    assert [(e.action, e.detail) for e in items] == [("skip", "checkpoint 2"), ("done", "checkpoint 1"),
+                                                      ("done", "checkpoint 3")]
+    first = items[1]
+    assert first.eta == pytest.approx(first.seconds)  # one checkpoint (3) left at the first one's rate
+    assert items[2].eta == 0
+
+
 def test_an_interrupt_stops_the_child_at_once_and_leaves_no_partial_file(trained, tmp_path) -> None:
     run = _copy(trained, tmp_path / "int")
     slow = CollectConfig(n_episodes=3, n_steps=4000, seed=500)  # long enough to be stopped in the middle

@@ -6,6 +6,8 @@ It is skipped when the run's manifest records it with the current fingerprint
 matches; otherwise the reason is reported (missing, truncated or corrupt, stale)
 and it is collected again. Envs are built once per run and reused for every
 checkpoint (each episode is reset with its seed, so reuse changes nothing).
+The current files are reported first, so the progress line's time left counts only the
+checkpoints still to collect.
 
 Only the checkpoint *grid* is collected by default: every ``checkpoint_every``-th epoch plus the
 final one (from ``run.json``). An interruption writes an extra resume checkpoint at the epoch it
@@ -207,13 +209,18 @@ def _collect_locked(run: Path, config: CollectConfig, every: int, epochs: Sequen
     tracker = progress.stage(
         "collect", run_label(run), len(chosen), f"{config.n_episodes} x {config.n_steps} steps per checkpoint"
     )
+    # every checkpoint's state first, and the current ones reported first: the time left then counts only
+    # the checkpoints still to collect (skips interleaved with work made it count the skipped ones too)
+    states = [(epoch, checkpoint, *_to_do(manifest, run, epoch, checkpoint, config))
+              for epoch, checkpoint in chosen]
+    for epoch, _, _, reason in states:
+        if reason is None:
+            report.skipped.append(epoch)
+            tracker.skip(f"checkpoint {epoch}")
     pool = _EnvPool()
     try:
-        for epoch, checkpoint in chosen:
-            wanted, reason = _to_do(manifest, run, epoch, checkpoint, config)
+        for epoch, checkpoint, wanted, reason in states:
             if reason is None:
-                report.skipped.append(epoch)
-                tracker.skip(f"checkpoint {epoch}")
                 continue
             if reason != "missing":
                 report.redone[epoch] = reason
