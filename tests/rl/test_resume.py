@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import json
 import os
 import signal
 import subprocess
@@ -82,6 +83,20 @@ def test_vmapped_seeds_match_single_seed_runs_closely(tmp_path) -> None:
     v, s = load("v"), load("s")
     for k in v:
         np.testing.assert_allclose(v[k], s[k], rtol=1e-3, atol=1e-4, err_msg=k)
+
+
+def test_run_json_says_per_command_whether_the_seeds_were_vmapped(tmp_path) -> None:
+    """A resume may switch ``seed_batching`` (it rounds differently, it is not the run's definition): each
+    history entry says how that command trained, the top level how the latest one did."""
+    base = dict(env_id="Pendulum-v1", algo_config=SACConfig(hidden=(8,)), epoch_length=60, warmup_steps=30,
+                batch_size=16, buffer_size=200, eval_episodes=0, checkpoint_every=1, seeds=(1, 2),
+                results=str(tmp_path))
+    train(TrainConfig(**base, epochs=1, seed_batching="vmap"))
+    train(TrainConfig(**base, epochs=2, seed_batching="loop", resume=True))
+    for seed in (1, 2):
+        meta = json.loads((run_dir(tmp_path, "default", "Pendulum-v1", "sac", seed) / "run.json").read_text())
+        assert [(h["event"], h["seeds_vmapped"]) for h in meta["history"]] == [("start", True), ("resume", False)]
+        assert meta["seeds_vmapped"] is False and meta["seeds_in_process"] == [1, 2]
 
 
 @pytest.mark.parametrize("signum", [signal.SIGINT, signal.SIGTERM], ids=["ctrl-c", "sigterm"])

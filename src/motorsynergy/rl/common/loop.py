@@ -216,7 +216,8 @@ class Trainer:
             "seed": self.seeds[k], **self.env_metadata,
             "name": self.config.name, "experiment": self.config.experiment, "config": cfg,
             "algo_config": cfg["algo_config"], "warmup_steps": self.warmup_steps,
-            "deviations": deviations, "seeds_in_process": list(self.seeds), "versions": versions(),
+            "deviations": deviations, "seeds_in_process": list(self.seeds), "seeds_vmapped": self.vmapped,
+            "versions": versions(),
             "epoch": self.epoch, "env_steps": self.env_steps, "train_steps": self.train_steps,
             "wall_time_s": self.wall_time_s, "provenance": {"command": command_line(), **code_provenance()},
         }
@@ -292,7 +293,8 @@ class Trainer:
             return self.runs
         self.record.open_segment(event="resume" if resumed else "start", epoch=self.epoch,
                                  target_epochs=cfg.epochs, overrides=self._resume_changes,
-                                 buffer_restored=self.buffer_restored if resumed else None)
+                                 buffer_restored=self.buffer_restored if resumed else None,
+                                 seeds_vmapped=self.vmapped)  # per segment: a resume may switch it
         self.record.write("running", self.epoch, resumed_from_epoch=self.epoch if resumed else None)
         try:
             with Interruptible("motorsynergy train") as stop:
