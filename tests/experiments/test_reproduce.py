@@ -579,6 +579,15 @@ def test_a_gpu_scale_groups_the_seeds_of_a_run_and_falls_back_without_a_gpu(tmp_
     assert len(jobs_of(stream=io.StringIO(), vmap_seeds=False)) == 2
 
 
+def test_vmapped_jobs_vmap_their_seeds_unless_the_scale_says_loop(tmp_path):
+    plan = load_plan(_plan(tmp_path, VMAPPED))
+    assert [j.config.train.seed_batching for j in plan.jobs("gpu", tmp_path, vmap_seeds=True)] == ["vmap"]
+    assert [j.config.train.seed_batching for j in plan.jobs("gpu", tmp_path)] == ["auto", "auto"]  # one a seed
+    looped_text = VMAPPED.replace("vmap_seeds = true", 'vmap_seeds = true\nseed_batching = "loop"')
+    looped = load_plan(_plan(tmp_path, looped_text))
+    assert [j.config.train.seed_batching for j in looped.jobs("gpu", tmp_path, vmap_seeds=True)] == ["loop"]
+
+
 def test_a_vmapped_job_trains_every_seed_of_its_run_in_one_process(tmp_path):
     import io
 
@@ -594,6 +603,7 @@ def test_a_vmapped_job_trains_every_seed_of_its_run_in_one_process(tmp_path):
         run = experiment / "VA-Energy0-v0" / "sac" / f"seed-{seed}"
         meta = json.loads((run / "run.json").read_text())
         assert meta["status"] == "complete" and meta["seeds_in_process"] == [1, 2]
+        assert meta["seeds_vmapped"] is True  # stacked and vmapped here on the CPU too, as the option says
         assert (run / "synergy.csv").is_file()
     assert (experiment / "summary.csv").is_file() and (experiment / "report.html").is_file()
     again = reproduce(path, "gpu", results=tmp_path, stream=io.StringIO(), vmap_seeds=True)

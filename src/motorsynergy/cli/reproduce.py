@@ -71,5 +71,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--only", nargs="+", metavar="RUN[:SEED]", default=None,
                         help="run only these jobs (the failure list prints such commands)")
     parser.add_argument("--vmap-seeds", action=argparse.BooleanOptionalAction, default=None,
-                        help="train the seeds of each run in one process (vmapped on a GPU); default: as the "
-                        "scale says (vmap_seeds = true in the gpu scales), when JAX finds a GPU")
+                        help="train the seeds of each run in one process, stacked and vmapped (on a CPU "
+                        "too, unless the scale says seed_batching = \"loop\"; equal to one-seed runs up to "
+                        "float rounding); default: as the scale says (vmap_seeds = true in the gpu scales), "
+                        "when JAX finds a GPU")

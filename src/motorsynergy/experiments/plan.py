@@ -240,7 +240,10 @@ class Plan:
         """Every (run, seed) of ``scale``, in plan order; runs with the same folder must be the same run.
 
         ``vmap_seeds``: one job per run instead, training all its seeds in one process (the run folders
-        are the same, one per seed; the learner states are stacked and ``jax.vmap``-ed on a GPU).
+        are the same, one per seed), their learner states stacked and ``jax.vmap``-ed on every backend
+        unless the scale sets ``seed_batching = "loop"``: on a CPU too, where at 64x64 one vmapped call for
+        3 seeds trained 1.1-1.9x faster per core than one seed a process (docs/benchmarks.md, section 15).
+        Vmapped seeds equal their single-seed runs up to float rounding (docs/training.md, "Many seeds").
         """
         if vmap_seeds:
             single = {(j.run, j.seed): j for j in self.jobs(scale, results)}  # the folder checks, once
@@ -249,6 +252,9 @@ class Plan:
                 seeds = tuple(s for s in self.seeds(run, scale) if (run.name, s) in single)
                 if seeds:
                     config = self.pipeline_config(run, scale, results, seeds)
+                    if config.train.seed_batching == "auto":  # "auto" loops on a CPU: vmap, as the option says
+                        config = dataclasses.replace(
+                            config, train=dataclasses.replace(config.train, seed_batching="vmap"))
                     grouped.append(Job(self.name, scale, run.name, seeds[0], config, seeds if len(seeds) > 1
                                        else ()))
             return grouped
