@@ -11,6 +11,10 @@ In one process, on one core (run it under ``taskset -c N``), for each network wi
   on a fixed batch (synchronised), and the end-of-epoch metric read per step;
 * **share** = flops per step x loop steps/s / ceiling.
 
+``--seeds 1 3 8 --seed-batching vmap`` measures each count of seeds trained together in the process (the
+learner states stacked and ``jax.vmap``-ed: one call for all seeds); steps/s and shares are then totals
+over the seeds, and the flops per step are per seed (docs/benchmarks.md, section 15).
+
 Run from the repository root (XLA single-threaded, as the jobs run)::
 
     XLA_FLAGS="--xla_cpu_multi_thread_eigen=false intra_op_parallelism_threads=1" \\
@@ -55,20 +59,25 @@ def matmul_ceiling(n: int = 1024) -> float:
     return 2 * n**3 * 5 / wall / 1e9
 
 
-def measure(hidden: int, batch: int, steps: int, env_id: str) -> dict[str, float]:
+def measure(hidden: int, batch: int, steps: int, env_id: str, n_seeds: int = 1,
+            seed_batching: str = "loop") -> dict[str, float]:
+    """One width's figures; with ``n_seeds`` > 1 the loop steps every seed each env step (rates are totals)."""
     tmp = tempfile.mkdtemp()
     trainer = Trainer(TrainConfig(env_id=env_id, algo="sac", algo_config=SACConfig(hidden=(hidden, hidden)),
+                                  seeds=tuple(range(1, n_seeds + 1)), seed_batching=seed_batching,
                                   epochs=1, epoch_length=steps, warmup_steps=1000, batch_size=batch,
                                   eval_episodes=0, checkpoint_every=10, results=tmp))
     trainer.collector.warmup(1000)
     trainer.collector.learn(200, trainer.seed_batch)  # compile
     batch_np = trainer.buffer.sample(trainer.rngs, batch)
-    obs = np.zeros((1, trainer.spec.obs_dim), np.float32)
+    obs = np.zeros((n_seeds, trainer.spec.obs_dim), np.float32)
     seeds = trainer.seed_batch
-    # seed 0's batch: one packed array now, a Batch of five arrays before (docs/benchmarks.md, section 12)
-    first = batch_np[0] if isinstance(batch_np, np.ndarray) else type(batch_np)(*(x[0] for x in batch_np))
-    flops = float(seeds.step_fn.lower(seeds.state[0], first, obs[0])
-                  .compile().cost_analysis()["flops"])
+    if isinstance(seeds.state, list):  # looped seeds: one seed's call
+        # seed 0's batch: one packed array now, a Batch of five arrays before (docs/benchmarks.md, section 12)
+        first = batch_np[0] if isinstance(batch_np, np.ndarray) else type(batch_np)(*(x[0] for x in batch_np))
+        flops = float(seeds.step_fn.lower(seeds.state[0], first, obs[0]).compile().cost_analysis()["flops"])
+    else:  # vmapped seeds: one call for all of them, counted per seed
+        flops = float(seeds.step_fn.lower(seeds.state, batch_np, obs).compile().cost_analysis()["flops"]) / n_seeds
     # the loop
     w, c = time.perf_counter(), time.process_time()
     _, metrics = trainer.collector.learn(steps, trainer.seed_batch)
@@ -85,8 +94,9 @@ def measure(hidden: int, batch: int, steps: int, env_id: str) -> dict[str, float
         seeds.learn(batch_np, obs)
 
     call_wall, call_cpu = timed(call, 500)
-    return {"hidden": hidden, "batch": batch, "flops_per_step": flops,
-            "loop_steps_per_s": steps / loop_wall, "loop_cpu_per_wall": loop_cpu / loop_wall,
+    return {"hidden": hidden, "batch": batch, "seeds": n_seeds, "seed_batching": seed_batching,
+            "flops_per_step": flops, "loop_steps_per_s": n_seeds * steps / loop_wall,
+            "loop_cpu_per_wall": loop_cpu / loop_wall,
             "env_step_us": env_wall / 500 * 1e6, "sample_us": sample_wall / 500 * 1e6,
             "call_us": call_wall / 500 * 1e6, "call_cpu_us": call_cpu / 500 * 1e6,
             "metric_read_us_per_step": read_wall / steps * 1e6,
@@ -99,18 +109,25 @@ def main() -> None:
     p.add_argument("--batch", type=int, nargs="+", default=None, help="batch per width (default 256, 128 at 64)")
     p.add_argument("--steps", type=int, default=2000)
     p.add_argument("--env", default="HalfCheetah-Energy0-v0")
+    p.add_argument("--seeds", type=int, nargs="+", default=[1],
+                   help="seeds per process; each count is measured (steps/s and shares are totals over the seeds)")
+    p.add_argument("--seed-batching", choices=("loop", "vmap"), default="loop",
+                   help="how a count above 1 holds its seeds (1 seed is always the single-seed path)")
     p.add_argument("--out", default=str(ROOT / "benchmarks" / "out" / "ceiling.json"))
     args = p.parse_args()
     ceiling = matmul_ceiling()
     rows = []
     for i, hidden in enumerate(args.hidden):
         batch = args.batch[i] if args.batch else (128 if hidden <= 64 else 256)
-        row = measure(hidden, batch, args.steps, args.env)
-        row["ceiling_gflops"] = ceiling
-        row["share_of_ceiling"] = row["flops_per_step"] * row["loop_steps_per_s"] / (ceiling * 1e9)
-        row["call_share_of_ceiling"] = row["flops_per_step"] / (row["call_us"] * 1e-6) / (ceiling * 1e9)
-        rows.append(row)
-        print(json.dumps(row), flush=True)
+        for n_seeds in args.seeds:
+            mode = args.seed_batching if n_seeds > 1 else "loop"  # one seed: the shipped single-seed path
+            row = measure(hidden, batch, args.steps, args.env, n_seeds, mode)
+            row["ceiling_gflops"] = ceiling
+            row["share_of_ceiling"] = row["flops_per_step"] * row["loop_steps_per_s"] / (ceiling * 1e9)
+            row["call_share_of_ceiling"] = (n_seeds * row["flops_per_step"] / (row["call_us"] * 1e-6)
+                                            / (ceiling * 1e9))
+            rows.append(row)
+            print(json.dumps(row), flush=True)
     out = {"rows": rows, "machine": platform.processor() or platform.machine(), "jax": jax.__version__,
            "backend": jax.default_backend()}
     Path(args.out).parent.mkdir(parents=True, exist_ok=True)
