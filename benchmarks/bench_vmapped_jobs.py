@@ -72,7 +72,7 @@ def main() -> None:
     args = parser.parse_args()
     rows = []
     for r in range(args.rounds):
-        for vmapped in (False, True):
+        for vmapped in ((False, True) if r % 2 == 0 else (True, False)):  # the order alternates by round
             results = Path(tempfile.mkdtemp(prefix="vmapped-jobs-"))
             try:
                 row = {"round": r, **run_once(args, vmapped, results)}
