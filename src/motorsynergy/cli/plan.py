@@ -4,6 +4,8 @@ Prints one line per run (seeds, env steps, checkpoints, hours on one core at thi
 measured speed, disk) and the totals: the wall time with ``--jobs N`` processes on this machine,
 and with the seeds of each run vmapped on one GPU when a GPU speed has been measured. The speed of
 each learner shape is measured once (10-30 s each) and cached (docs/reproducing.md, "Cost").
+``--vmap-seeds`` costs the jobs ``reproduce --vmap-seeds`` runs, one process per run with its seeds
+vmapped, at their own measured speed.
 """
 
 from __future__ import annotations
@@ -48,9 +50,12 @@ def handle(args: argparse.Namespace) -> int:
         from motorsynergy.experiments.reproduce import check_plan_jobs
 
         check_plan_jobs(plan.jobs(scale, args.results))  # every stage's settings, before any cost
+        vmapped = bool(args.vmap_seeds)
 
         def measuring(job: object, why: str) -> None:
-            print(f"  (measuring the speed of {job.config.env_id} {job.config.algo} on this machine"  # type: ignore[attr-defined]
+            seeds = job.all_seeds  # type: ignore[attr-defined]
+            several = f", {len(seeds)} seeds in one process" if len(seeds) > 1 else ""
+            print(f"  (measuring the speed of {job.config.env_id} {job.config.algo}{several} on this machine"  # type: ignore[attr-defined]
                   f"{': ' + why if why else ''} ...)", flush=True)
 
         jobs, speedup = args.jobs, None
@@ -67,23 +72,26 @@ def handle(args: argparse.Namespace) -> int:
             if entry is not None:  # N jobs are not always N times as fast: use the measured aggregate
                 speedup = float(entry["rates"][str(jobs)]) / float(entry["rates"]["1"])
         costs = plan_costs(plan, scale, args.results, measure=not args.no_measure, on_measure=measuring,
-                           workers=int(jobs), remeasure=args.remeasure)
+                           workers=int(jobs), remeasure=args.remeasure, vmap_seeds=vmapped)
         by_run: dict[str, list] = {}
         for cost in costs:
             by_run.setdefault(cost.job.run, []).append(cost)
         width = max(len(r) for r in by_run)
+        per = "time/run" if vmapped else "time/seed"  # a vmapped job is every seed of its run
         print(f"  {'run':<{width}}  {'env id':<32} {'algo':<5} {'seeds':<10} {'steps/seed':>10} "
-              f"{'ckpts':>5} {'time/seed':>12} {'disk':>9}")
+              f"{'ckpts':>5} {per:>12} {'disk':>9}")
         for run, items in by_run.items():
             first = items[0]
-            seeds = ",".join(str(c.job.seed) for c in items)
+            seeds = ",".join(str(s) for c in items for s in c.job.all_seeds)
             print(f"  {run:<{width}}  {first.job.config.env_id:<32} {first.job.config.algo:<5} {seeds:<10} "
-                  f"{first.env_steps:>10,} {first.checkpoints:>5} {_duration(first.seconds):>12} "
+                  f"{first.env_steps // len(first.job.all_seeds):>10,} {first.checkpoints:>5} "
+                  f"{_duration(first.seconds):>12} "
                   f"{_gb(sum(c.disk_bytes for c in items)):>9}")
         steps = sum(c.env_steps for c in costs)
         known = [c.seconds for c in costs if c.seconds is not None]
         core_hours = sum(known) / 3600
-        print(f"  total: {len(by_run)} runs, {len(costs)} jobs, {steps:,} training env steps, "
+        one_a_run = " (one a run, its seeds vmapped)" if vmapped else ""
+        print(f"  total: {len(by_run)} runs, {len(costs)} jobs{one_a_run}, {steps:,} training env steps, "
               f"{sum(c.rollout_steps for c in costs):,} rollout steps, {_gb(sum(c.disk_bytes for c in costs))}")
         if len(known) < len(costs):  # a sum over some jobs is not the plan's cost: say so, print none
             print(f"  CPU: unknown: {len(costs) - len(known)} of {len(costs)} job(s) have no measured speed "
@@ -94,6 +102,8 @@ def handle(args: argparse.Namespace) -> int:
             parallel = speedup if speedup is not None and not scaled else jobs
             how = (f"measured {speedup:.2f}x one job" if speedup is not None and not scaled
                    else "one single-threaded process per job")
+            if vmapped:
+                how += ", the seeds of each run vmapped in it (reproduce --vmap-seeds)"
             if scaled:
                 how += (f"; scaled by {', '.join(f'{r:.2f}' for r in scaled)}: what the last reproduce's jobs "
                         f"of the same shape took, {jobs} side by side, against this measurement")
@@ -118,7 +128,8 @@ def _print_speed_age(costs: list) -> None:
 
 def _print_gpu(gpu_speed: float | None, by_run: dict[str, list]) -> None:
     if gpu_speed:
-        gpu_seconds = sum(items[0].env_steps for items in by_run.values()) / gpu_speed
+        steps_per_seed = (items[0].env_steps // len(items[0].job.all_seeds) for items in by_run.values())
+        gpu_seconds = sum(steps_per_seed) / gpu_speed
         gpu = f"about {_duration(gpu_seconds)} at {gpu_speed:g} steps/s per vmapped process, runs in turn"
     else:
         gpu = "no GPU speed measured here (pass --gpu-speed; docs/benchmarks.md)"
@@ -156,5 +167,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                            "(this VM's speed once moved 1.5x within 2 hours; docs/reproducing.md)")
     measuring.add_argument("--no-measure", action="store_true",
                            help="do not measure speeds; use the cached ones only, however old")
+    parser.add_argument("--vmap-seeds", action="store_true",
+                        help="cost the plan as reproduce --vmap-seeds runs it: one process per run, its seeds "
+                        "stacked and vmapped (measured as such: at 64x64 faster per core than one seed a "
+                        "process, docs/benchmarks.md section 15)")
     parser.add_argument("--gpu-speed", type=float, default=None, metavar="STEPS_PER_S",
                         help="env-steps/s of one vmapped process on your GPU, for the GPU estimate")

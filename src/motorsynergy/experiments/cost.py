@@ -20,9 +20,19 @@ All are measured as **CPU time** of one single-threaded process, not wall time: 
 gets one core, so its wall time is its CPU time when the cores are busy with jobs, and a measurement
 taken while the machine was loaded does not then predict slow jobs on an idle one. ``n_steps`` is the
 rollout length: an upper bound for tasks that can terminate early. On a CPU the jobs run one per core
-(``--jobs N``): wall time ≈ the job-hours / N. On a GPU the seeds of one run train together in one
-vmapped process (``motorsynergy train --seeds ...``): wall time ≈ one seed's time per run, if the
-accelerator's vmapped speed has been measured (cached under the GPU's name), else unknown.
+(``--jobs N``): wall time ≈ the job-hours / N.
+
+A job of several seeds in one process (``reproduce --vmap-seeds``, and a GPU scale on a GPU) is a shape
+of its own, measured with all its seeds (their count and ``seed_batching`` are part of the key): at 64x64
+one core trains 3 vmapped seeds 1.1-1.9x faster than 3 processes of one (docs/benchmarks.md, section 15),
+which a single-seed measurement cannot know. ``r_train`` is then the process's env-steps/s of each seed
+(one step steps every seed's env), ``r_eval`` its env-steps/s over the seeds' evaluation envs stepped
+together, and the evaluation and collection steps are every seed's::
+
+    t = t_process + t_start + epochs * epoch_length / r_train
+        + seeds * (epochs * eval_episodes * epoch_length / r_eval + collected * n_episodes * n_steps / r_collect)
+
+On a GPU that measurement is cached under the GPU's name; none was made here (docs/reproducing.md).
 
 One short measurement is at the mercy of a shared machine's drift (two processes started one after the
 other trained at 290 and 400 env-steps/s on the project's VM), so ``reproduce`` records, per shape, what
@@ -69,10 +79,11 @@ _PARAM_COPIES = 6
 class JobCost:
     job: Job
     env_steps: int
-    """Training env steps (= gradient steps)."""
+    """Training env steps (= gradient steps), over every seed of the job."""
     rollout_steps: int
-    """Evaluation and collection env steps (no gradient step)."""
+    """Evaluation and collection env steps (no gradient step), over every seed of the job."""
     checkpoints: int
+    """Checkpoints of each seed."""
     seconds: float | None
     """Estimated seconds on one core; None when this machine has no measured speed for the job's shape."""
     disk_bytes: int
@@ -146,7 +157,10 @@ def learner_shape(job: Job) -> list[Any]:
     algo_config = train.algo_config
     hidden = list(getattr(algo_config, "hidden", ()))
     dtype = getattr(algo_config, "matmul_dtype", "float32")
-    return [train.algo, hidden, int(train.batch_size), dtype, *_dims(job)]
+    shape: list[Any] = [train.algo, hidden, int(train.batch_size), dtype, *_dims(job)]
+    if job.vmapped:  # several seeds a process train at another speed (the module docstring)
+        shape.append({"seeds": len(job.all_seeds), "seed_batching": str(train.seed_batching)})
+    return shape
 
 
 def read_cache() -> dict[str, Any]:
@@ -209,35 +223,41 @@ def _process_start() -> float:
 
 
 def _rollout_rate(trainer: Any, n_envs: int, steps: int) -> float:
-    """CPU env-steps/s of ``n_envs`` envs stepped together by one deterministic policy call per step."""
+    """CPU env-steps/s of ``n_envs`` envs per seed of ``trainer``, all stepped together by one deterministic
+    policy call per step (as the evaluation steps every seed's envs), counted over every seed's envs."""
     import numpy as np
 
     from motorsynergy.rl.common.envs import make_env, to_env_action
 
-    config = trainer.config
-    envs = [make_env(config.env_id, config.env_kwargs) for _ in range(n_envs)]
-    obs = np.stack([np.asarray(e.reset(seed=i)[0], np.float32) for i, e in enumerate(envs)])
-    trainer.seed_batch.eval_actions(obs[None])  # compile
+    config, n_seeds = trainer.config, trainer.seed_batch.n_seeds
+    envs = [[make_env(config.env_id, config.env_kwargs) for _ in range(n_envs)] for _ in range(n_seeds)]
+    obs = np.stack([[np.asarray(e.reset(seed=i)[0], np.float32) for i, e in enumerate(row)] for row in envs])
+    trainer.seed_batch.eval_actions(obs)  # compile
     started = time.process_time()
     for _ in range(steps):
-        actions = trainer.seed_batch.eval_actions(obs[None])[0]
-        for i, env in enumerate(envs):
-            o, _, term, trunc, _ = env.step(to_env_action(actions[i], trainer.spec))
-            obs[i] = env.reset(seed=i)[0] if term or trunc else o
-    for env in envs:
+        actions = trainer.seed_batch.eval_actions(obs)
+        for k, row in enumerate(envs):
+            for i, env in enumerate(row):
+                o, _, term, trunc, _ = env.step(to_env_action(actions[k, i], trainer.spec))
+                obs[k, i] = env.reset(seed=i)[0] if term or trunc else o
+    for env in (e for row in envs for e in row):
         env.close()
-    return steps * n_envs / max(time.process_time() - started, 1e-9)
+    return steps * n_envs * n_seeds / max(time.process_time() - started, 1e-9)
 
 
 def measure_speed(job: Job, steps: int = 300) -> dict[str, float]:
-    """Start-up, training, evaluation and collection speeds of ``job``'s shape, in CPU time (about 20-40 s)."""
+    """Start-up, training, evaluation and collection speeds of ``job``'s shape, in CPU time (about 20-40 s).
+
+    A job of several seeds is measured with all of them in one process, as it trains; its collection,
+    which loads one seed's checkpoint at a time, with one seed's policy.
+    """
     import dataclasses
     import tempfile
 
     from motorsynergy.rl import Trainer
 
     with tempfile.TemporaryDirectory() as tmp:
-        train = dataclasses.replace(job.config.train, seeds=(job.seed,), epochs=1, eval_episodes=0,
+        train = dataclasses.replace(job.config.train, seeds=job.all_seeds, epochs=1, eval_episodes=0,
                                     results=tmp, experiment="speed", warmup_steps=300, resume=False,
                                     save_buffer=False)
         started = time.process_time()
@@ -249,6 +269,9 @@ def measure_speed(job: Job, steps: int = 300) -> dict[str, float]:
         trainer.collector.learn(steps, trainer.seed_batch)
         train_rate = steps / max(time.process_time() - started, 1e-9)
         eval_rate = _rollout_rate(trainer, 1, steps // 3)
+        if job.vmapped:
+            trainer = Trainer(dataclasses.replace(train, seeds=(job.seed,), seed_batching="loop",
+                                                  experiment="speed-collect"))
         collect_rate = _rollout_rate(trainer, int(job.config.collect.n_episodes), steps // 3)
     return {"train": float(train_rate), "eval": float(eval_rate), "rollout": float(collect_rate),
             "startup": float(startup), "process": float(_process_start()), "model": SPEED_MODEL,
@@ -264,20 +287,21 @@ def job_cost(job: Job, speed: dict[str, Any] | None, workers: int | None = None)
     grid = [e for e in range(1, epochs + 1) if e % every == 0 or e == epochs]
     checkpoints = len(grid)
     collected = len([e for e in grid if e % collect_every == 0])
-    env_steps = epochs * length
-    rollout_steps = epochs * int(train.eval_episodes) * length + collected * collect.n_episodes * collect.n_steps
+    n_seeds = len(job.all_seeds)
+    steps_per_seed = epochs * length
+    eval_steps = n_seeds * epochs * int(train.eval_episodes) * length
+    collect_steps = n_seeds * collected * collect.n_episodes * collect.n_steps
     seconds = None
     if speed:
-        eval_steps = epochs * int(train.eval_episodes) * length
-        seconds = (speed.get("process", 0.0) + speed.get("startup", 0.0) + env_steps / speed["train"]
-                   + eval_steps / speed.get("eval", speed["rollout"])
-                   + (rollout_steps - eval_steps) / speed["rollout"])
+        seconds = (speed.get("process", 0.0) + speed.get("startup", 0.0) + steps_per_seed / speed["train"]
+                   + eval_steps / speed.get("eval", speed["rollout"]) + collect_steps / speed["rollout"])
     obs, act = _dims(job)
     hidden = list(getattr(train.algo_config, "hidden", (256, 256)))
     params = _mlp_params([obs, *hidden, 2 * act]) + 2 * _mlp_params([obs + act, *hidden, 1])
-    disk = (checkpoints * _PARAM_COPIES * params * 4
-            + min(env_steps, int(train.buffer_size)) * (2 * obs + act + 3) * 4
-            + collected * collect.n_episodes * collect.n_steps * (2 * obs + 3 * act + 24) * 4)
+    disk = n_seeds * (checkpoints * _PARAM_COPIES * params * 4
+                      + min(steps_per_seed, int(train.buffer_size)) * (2 * obs + act + 3) * 4
+                      + collected * collect.n_episodes * collect.n_steps * (2 * obs + 3 * act + 24) * 4)
+    env_steps, rollout_steps = n_seeds * steps_per_seed, eval_steps + collect_steps
     ratio = observed_ratio(speed, workers) if seconds is not None and workers is not None else None
     if ratio is not None:
         seconds *= ratio
@@ -299,7 +323,7 @@ def record_observed(results: Sequence[tuple[Job, float]], workers: int) -> dict[
     """Cache, per learner shape, the finished jobs' measured seconds over their estimate.
 
     ``results`` are (job, wall seconds of its process) of jobs that ran to the end, ``workers`` at a
-    time. Jobs under 30 s (start-up noise) and vmapped ones (several seeds a process) are left out.
+    time. Jobs under 30 s (start-up noise) are left out; a job of several seeds is its own shape.
     The ratio folds in what one short measurement cannot see: this machine's drift between processes
     (up to 1.4x between two processes here), contention between the jobs and their evaluations. Returns
     the ratios by shape; nothing is written when no shape has a measurement.
@@ -309,7 +333,7 @@ def record_observed(results: Sequence[tuple[Job, float]], workers: int) -> dict[
     for job, seconds in results:
         key = speed_key(job)
         speed = cache.get(key)
-        if job.vmapped or seconds < 30 or not isinstance(speed, dict) or "train" not in speed:
+        if seconds < 30 or not isinstance(speed, dict) or "train" not in speed:
             continue
         estimate = job_cost(job, speed).seconds
         if estimate:
@@ -332,15 +356,17 @@ def _mlp_params(widths: Sequence[int]) -> int:
 
 
 def plan_costs(plan: Plan, scale: str, results: str | Path = "results", *, measure: bool = True,
-               on_measure: Any = None, workers: int | None = None, remeasure: bool = False) -> list[JobCost]:
+               on_measure: Any = None, workers: int | None = None, remeasure: bool = False,
+               vmap_seeds: bool = False) -> list[JobCost]:
     """The cost of every job of ``plan`` at ``scale``; with ``workers``, scaled by what earlier jobs took that
-    many at a time (:func:`observed_ratio`).
+    many at a time (:func:`observed_ratio`); with ``vmap_seeds``, of its jobs of one process per run
+    (``reproduce --vmap-seeds``).
 
     With ``measure``, each learner shape is measured if it has no cached speed, one of another
     :data:`SPEED_MODEL`, or one older than :data:`MAX_SPEED_AGE_S` (:func:`speed_age`), and every one with
     ``remeasure``; ``on_measure(job, why)`` is called first (``why``: "" for a new shape, else the reason).
     """
-    jobs = plan.jobs(scale, results)
+    jobs = plan.jobs(scale, results, vmap_seeds=vmap_seeds)
     cache = read_cache()
     changed = False
     speeds: dict[str, dict[str, float] | None] = {}
