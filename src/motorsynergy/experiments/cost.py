@@ -24,10 +24,10 @@ rollout length: an upper bound for tasks that can terminate early. On a CPU the 
 
 A job of several seeds in one process (``reproduce --vmap-seeds``, and a GPU scale on a GPU) is a shape
 of its own, measured with all its seeds (their count and ``seed_batching`` are part of the key): at 64x64
-one core trains 3 vmapped seeds 1.1-1.9x faster than 3 processes of one (docs/benchmarks.md, section 15),
-which a single-seed measurement cannot know. ``r_train`` is then the process's env-steps/s of each seed
-(one step steps every seed's env), ``r_eval`` its env-steps/s over the seeds' evaluation envs stepped
-together, and the evaluation and collection steps are every seed's::
+one core trained 3 vmapped seeds 0.8-2.0x as fast as 3 processes of one, 8 seeds 1.2-2.5x
+(docs/benchmarks.md, section 15), which a single-seed measurement cannot know. ``r_train`` is then the
+process's env-steps/s of each seed (one step steps every seed's env), ``r_eval`` its env-steps/s over the
+seeds' evaluation envs stepped together, and the evaluation and collection steps are every seed's::
 
     t = t_process + t_start + epochs * epoch_length / r_train
         + seeds * (epochs * eval_episodes * epoch_length / r_eval + collected * n_episodes * n_steps / r_collect)

@@ -242,7 +242,8 @@ class Plan:
         ``vmap_seeds``: one job per run instead, training all its seeds in one process (the run folders
         are the same, one per seed), their learner states stacked and ``jax.vmap``-ed on every backend
         unless the scale sets ``seed_batching = "loop"``: on a CPU too, where at 64x64 one vmapped call for
-        3 seeds trained 1.1-1.9x faster per core than one seed a process (docs/benchmarks.md, section 15).
+        3 seeds trained 0.8-2.0x as fast per core as one seed a process, 8 seeds 1.2-2.5x
+        (docs/benchmarks.md, section 15).
         Vmapped seeds equal their single-seed runs up to float rounding (docs/training.md, "Many seeds").
         """
         if vmap_seeds:
