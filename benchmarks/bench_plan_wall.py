@@ -14,6 +14,10 @@ jobs' status files):
 * wall and CPU time of the whole command (the workers' CPU included), its wall over the same training
   time (the plan's finish, summary, report, figures and claims, counted too), and the machine.
 
+With ``--vmap-seeds`` the plan runs as ``reproduce --vmap-seeds`` runs it (one process per run, its seeds
+stacked and vmapped), the estimate is ``plan --vmap-seeds``'s, and a job's training time is its process's
+(the longest of its seeds' ``progress.csv``, which all count the same clock), not the sum over its seeds.
+
     .venv/bin/python benchmarks/bench_plan_wall.py paper1 quick --jobs 2 --results /tmp/p1q --out FILE.json
 """
 
@@ -40,14 +44,16 @@ def job_phase(experiment: Path) -> tuple[float, int]:
     return max(s["updated"] for s in statuses) - min(s["started"] for s in statuses), len(statuses)
 
 
-def training_seconds(experiment: Path) -> list[float]:
-    """Each run's training stage (epochs with their evaluation), from its progress.csv."""
-    out = []
+def training_seconds(experiment: Path, vmapped: bool = False) -> list[float]:
+    """Each job's training stage (epochs with their evaluation), from its progress.csv: one per seed, or
+    with ``vmapped`` one per run (``<env>/<algo>``), the longest of its seeds, which trained in one process."""
+    by_job: dict[str, float] = {}
     for path in sorted(experiment.glob("*/*/seed-*/progress.csv")):
         with path.open() as handle:
             rows = list(csv.DictReader(handle))
-        out.append(float(rows[-1]["wall_time_s"]))
-    return out
+        job = "/".join(path.parts[-4:-2]) if vmapped else "/".join(path.parts[-4:-1])
+        by_job[job] = max(by_job.get(job, 0.0), float(rows[-1]["wall_time_s"]))
+    return list(by_job.values())
 
 
 def main() -> None:
@@ -57,29 +63,33 @@ def main() -> None:
     parser.add_argument("--jobs", type=int, default=2)
     parser.add_argument("--results", type=Path, required=True)
     parser.add_argument("--read", action="store_true", help="only read a finished run in --results")
+    parser.add_argument("--vmap-seeds", action="store_true", help="run and cost it as reproduce --vmap-seeds")
     parser.add_argument("--out", type=Path)
     args = parser.parse_args()
     plan = load_plan(args.plan)
     # what `plan --jobs N` prints now: scaled by earlier runs' jobs where recorded, and the raw measurement
-    costs = plan_costs(plan, args.scale, args.results, measure=False, workers=args.jobs)
-    raw = plan_costs(plan, args.scale, args.results, measure=False)
+    costs = plan_costs(plan, args.scale, args.results, measure=False, workers=args.jobs,
+                       vmap_seeds=args.vmap_seeds)
+    raw = plan_costs(plan, args.scale, args.results, measure=False, vmap_seeds=args.vmap_seeds)
     if any(c.seconds is None for c in costs):
         raise SystemExit("no cached speed for some jobs: run `motorsynergy plan` for this plan once first")
     estimate = sum(c.seconds for c in costs) / args.jobs
-    out: dict = {"plan": args.plan, "scale": args.scale, "jobs": args.jobs, "date": time.strftime("%Y-%m-%d"),
+    out: dict = {"plan": args.plan, "scale": args.scale, "jobs": args.jobs, "vmap_seeds": args.vmap_seeds,
+                 "date": time.strftime("%Y-%m-%d"),
                  "machine": cpu_model(), "cpus": os.cpu_count(),
                  "estimate_s": estimate, "unscaled_estimate_s": sum(c.seconds for c in raw) / args.jobs}
     if not args.read:
         wall, before = time.perf_counter(), os.times()
         subprocess.run([sys.executable, "-m", "motorsynergy", "reproduce", args.plan, "--scale", args.scale,
-                        "--jobs", str(args.jobs), "--results", str(args.results)], check=True)
+                        "--jobs", str(args.jobs), "--results", str(args.results),
+                        "--vmap-seeds" if args.vmap_seeds else "--no-vmap-seeds"], check=True)
         after = os.times()
         out["command_wall_s"] = time.perf_counter() - wall
         out["command_cpu_s"] = (after.children_user + after.children_system
                                 - before.children_user - before.children_system)
     experiment = args.results / plan.experiment(args.scale)
     out["job_phase_wall_s"], out["n_jobs"] = job_phase(experiment)
-    training = training_seconds(experiment)
+    training = training_seconds(experiment, args.vmap_seeds)
     out["training_s_per_worker"] = sum(training) / args.jobs
     out["wall_over_estimate"] = out["job_phase_wall_s"] / estimate
     out["wall_over_training"] = out["job_phase_wall_s"] / out["training_s_per_worker"]
