@@ -25,6 +25,7 @@ from collections.abc import Sequence
 from types import ModuleType
 
 from motorsynergy.errors import MotorsynergyError
+from motorsynergy.threads import prefer_single_threaded_blas
 
 __all__ = ["build_parser", "main"]
 
@@ -133,6 +134,7 @@ def check_environment() -> None:
 
 def main(argv: Sequence[str] | None = None) -> int:
     """Entry point of the console script; returns the process exit status."""
+    prefer_single_threaded_blas()  # before any subcommand imports numpy: results repeat bit for bit
     argv_given = argv is not None
     argv = list(sys.argv[1:] if argv is None else argv)
     parser = build_parser(next((a for a in argv if not a.startswith("-")), ""))

@@ -23,6 +23,7 @@ from typing import Any
 from motorsynergy.errors import MotorsynergyError
 from motorsynergy.experiments.plan import Job, Plan, run_slug
 from motorsynergy.experiments.progress import Progress
+from motorsynergy.threads import SINGLE_THREAD_BLAS_ENV
 
 __all__ = [
     "JOB_STAGES",
@@ -49,7 +50,7 @@ __all__ = [
 #: The stages of one job; summarize and report run once for the whole plan, after every job.
 JOB_STAGES = ("train", "collect", "analyze")
 #: Environment of a job process: single-threaded XLA and BLAS (one process per core is fastest).
-SINGLE_THREAD_ENV = {"OMP_NUM_THREADS": "1", "OPENBLAS_NUM_THREADS": "1", "MKL_NUM_THREADS": "1"}
+SINGLE_THREAD_ENV = dict(SINGLE_THREAD_BLAS_ENV)
 
 
 def run_job(job: Job, progress: Progress | None = None) -> Any:
