@@ -18,6 +18,7 @@ ALLOWED: dict[str, set[str]] = {
     "errors": set(),
     "_lazy": set(),  # the lazy package attributes (PEP 562) of the package inits
     "infokeys": set(),
+    "threads": set(),  # the commands' BLAS threads: set before numpy loads, so it imports nothing
     "fileio": {"errors"},
     "rundata": {"errors", "fileio", "infokeys"},
     "bodies": {"errors", "fileio"},
@@ -29,9 +30,9 @@ ALLOWED: dict[str, set[str]] = {
     "plots": {"_lazy", "errors", "fileio", "infokeys", "rundata", "synergy"},  # tables in, matplotlib figures out
     "report": {"errors", "fileio", "infokeys", "rundata", "synergy", "plots"},
     "experiments": {"_lazy", "errors", "fileio", "infokeys", "rundata", "rl", "tasks", "bodies", "rollouts",
-                    "synergy", "plots", "report"},
+                    "synergy", "plots", "report", "threads"},
     "cli": {"_lazy", "errors", "fileio", "infokeys", "rundata", "rl", "tasks", "bodies", "rollouts", "synergy",
-            "plots", "report", "experiments"},
+            "plots", "report", "experiments", "threads"},
     "__init__": {"errors", "tasks"},
     "__main__": {"cli"},
 }
@@ -39,6 +40,7 @@ ALLOWED: dict[str, set[str]] = {
 #: third-party packages a layer must not import.
 FORBIDDEN_EXTERNAL: dict[str, set[str]] = {
     "synergy": {"jax", "flax", "optax", "mujoco", "gymnasium"},
+    "threads": {"numpy", "scipy", "jax"},  # it must run before numpy loads its BLAS
     "bodies": {"jax", "flax", "optax"},  # gymnasium only to locate its shipped XML files
     "tasks": {"jax", "flax", "optax"},
     "plots": {"jax", "flax", "optax", "mujoco", "gymnasium"},
