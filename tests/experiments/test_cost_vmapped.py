@@ -43,6 +43,9 @@ def test_a_vmapped_job_is_a_shape_of_its_own_and_pays_every_seeds_evaluation_and
                + 3 * collected * collect.n_episodes * collect.n_steps / 5000.0)
     got, one = cost.job_cost(vmapped, SPEED), cost.job_cost(single[0], SPEED)
     assert got.seconds == pytest.approx(by_hand)
+    # what is left after training: every seed's collection (reproduce's time left adds it to a training job's)
+    assert got.collect_seconds == pytest.approx(3 * collected * collect.n_episodes * collect.n_steps / 5000.0)
+    assert cost.job_cost(vmapped, None).collect_seconds is None
     assert got.env_steps == 3 * one.env_steps == vmapped.env_steps
     assert got.rollout_steps == 3 * one.rollout_steps and got.disk_bytes == 3 * one.disk_bytes
     assert got.checkpoints == one.checkpoints  # each seed's

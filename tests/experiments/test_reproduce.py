@@ -389,30 +389,60 @@ def test_overview_counts_and_estimates(tmp_path):
         view.job_started(job)
     view.finished[jobs[0].label] = JobResult(jobs[0], 0, 400.0, tmp_path / "x.log")  # 40 000 steps in 400 s
     view.update({jobs[1].label: {"stage": "train", "done": 10, "total": 40, "eta": 300.0}})
-    # left: 300 s of the running job + 2 queued jobs x 40 000 steps x 0.01 s/step, over 2 workers
-    assert view.eta() == pytest.approx((300 + 2 * 400) / 2)
+    # left: workers free at 300 s (the running job) and now; the 2 queued jobs (40 000 steps x 0.01 s/step
+    # each) go to the first free: one ends at 400 s, the other at 300 + 400
+    assert view.eta() == pytest.approx(300 + 400)
     assert "1/4 done, 1 running, 2 queued, 0 failed" in view.header()
     assert stream.getvalue().count("\n") <= 4  # a line per event, not per epoch
 
 
 def test_overview_starts_from_plans_estimate_and_calibrates_it(tmp_path):
-    """Before any job ends the time left is plan's estimate over the workers; then it is scaled by
-    the finished jobs' measured / estimated seconds."""
+    """Before any job ends the time left comes from plan's estimates, the jobs given longest first to the
+    first free worker; then they are scaled by the finished jobs' measured / estimated seconds."""
     jobs = load_plan("paper3").jobs("quick", tmp_path)[:4]
     estimates = {jobs[0].label: 100.0, jobs[1].label: 200.0, jobs[2].label: 300.0, jobs[3].label: 400.0}
     view = Overview("paper3", jobs, 2, io.StringIO(), every=0.0, tty=False, estimates=estimates)
-    assert view.eta() == pytest.approx(1000 / 2)  # nothing started: plan's estimate, 2 workers
+    assert view.eta() == pytest.approx(500)  # nothing started: 400 + 100 on one worker, 300 + 200 on the other
     view.job_started(jobs[0])
     view.job_started(jobs[1])
     view.started[jobs[1].label] -= 50  # 50 s into its 200, between stages (no own estimate)
-    assert view.eta() == pytest.approx((100 + 150 + 300 + 400) / 2, abs=1.0)
+    # workers free at 100 s and 150 s: the 400 s job starts at 100 (ends 500), the 300 s one at 150 (450)
+    assert view.eta() == pytest.approx(500, abs=1.0)
     view.job_finished(JobResult(jobs[0], 0, 200.0, tmp_path / "x.log"))  # took twice its estimate
     assert view.calibration() == pytest.approx(2.0)
     view.update({jobs[1].label: {"stage": "train", "eta": 120.0}})
-    assert view.eta() == pytest.approx((120 + 2 * 300 + 2 * 400) / 2)
+    assert view.eta() == pytest.approx(max(2 * 400, 120 + 2 * 300))  # free at 0 and 120: 800 and 720
     # a job without an estimate falls back to steps x the measured seconds per step
     partial = Overview("paper3", jobs, 1, io.StringIO(), every=0.0, tty=False, estimates={jobs[0].label: 10.0})
     assert partial.eta() is None  # nothing measured yet for the other three
+
+
+def test_overview_time_left_is_when_the_last_running_job_ends_not_the_mean(tmp_path):
+    """Two jobs on two workers, nothing queued, 2 s and 20 s left: 20 s are left (the sum over the workers
+    said 11 s; on Paper 1's quick plan it said "9.4 s left" with 22 s to go)."""
+    jobs = load_plan("paper3").jobs("quick", tmp_path)[:2]
+    view = Overview("paper3", jobs, 2, io.StringIO(), every=0.0, tty=False,
+                    estimates={j.label: 100.0 for j in jobs})
+    for job in jobs:
+        view.job_started(job)
+    view.update({jobs[0].label: {"stage": "collect", "eta": 2.0},
+                 jobs[1].label: {"stage": "collect", "eta": 20.0}})
+    assert view.eta() == pytest.approx(20.0)
+
+
+def test_overview_adds_a_training_jobs_collection_to_its_own_time_left(tmp_path):
+    """In training a job's own time left is its training stage's; its collection comes after (plan's
+    estimate of it, scaled as the others by the finished jobs' measured / estimated seconds)."""
+    jobs = load_plan("paper3").jobs("quick", tmp_path)[:2]
+    view = Overview("paper3", jobs, 1, io.StringIO(), every=0.0, tty=False,
+                    estimates={jobs[0].label: 100.0, jobs[1].label: 100.0}, after_training={jobs[1].label: 10.0})
+    view.job_started(jobs[0])
+    view.job_finished(JobResult(jobs[0], 0, 200.0, tmp_path / "x.log"))  # twice its estimate
+    view.job_started(jobs[1])
+    view.update({jobs[1].label: {"stage": "train", "eta": 30.0}})
+    assert view.eta() == pytest.approx(30.0 + 2 * 10.0)
+    view.update({jobs[1].label: {"stage": "collect", "eta": 5.0}})  # collecting: its own time left is all
+    assert view.eta() == pytest.approx(5.0)
 
 
 def test_overview_never_says_nothing_is_left_while_jobs_run(tmp_path):

@@ -92,6 +92,9 @@ class JobCost:
     measurement's estimate, with as many jobs side by side (:func:`record_observed`); None if none."""
     speed_age_s: float | None = None
     """Seconds since the newest evidence of the speed behind ``seconds`` (:func:`speed_age`); None if unknown."""
+    collect_seconds: float | None = None
+    """The part of ``seconds`` after training, its collection (scaled as ``seconds``): what a job still has
+    to do once its training stage's own time left has run out (``reproduce``'s overall time left)."""
 
 
 def cache_path() -> Path:
@@ -291,10 +294,11 @@ def job_cost(job: Job, speed: dict[str, Any] | None, workers: int | None = None)
     steps_per_seed = epochs * length
     eval_steps = n_seeds * epochs * int(train.eval_episodes) * length
     collect_steps = n_seeds * collected * collect.n_episodes * collect.n_steps
-    seconds = None
+    seconds = collect_seconds = None
     if speed:
+        collect_seconds = collect_steps / speed["rollout"]
         seconds = (speed.get("process", 0.0) + speed.get("startup", 0.0) + steps_per_seed / speed["train"]
-                   + eval_steps / speed.get("eval", speed["rollout"]) + collect_steps / speed["rollout"])
+                   + eval_steps / speed.get("eval", speed["rollout"]) + collect_seconds)
     obs, act = _dims(job)
     hidden = list(getattr(train.algo_config, "hidden", (256, 256)))
     params = _mlp_params([obs, *hidden, 2 * act]) + 2 * _mlp_params([obs + act, *hidden, 1])
@@ -305,7 +309,9 @@ def job_cost(job: Job, speed: dict[str, Any] | None, workers: int | None = None)
     ratio = observed_ratio(speed, workers) if seconds is not None and workers is not None else None
     if ratio is not None:
         seconds *= ratio
-    return JobCost(job, env_steps, rollout_steps, checkpoints, seconds, int(disk), ratio, speed_age(speed))
+        collect_seconds *= ratio
+    return JobCost(job, env_steps, rollout_steps, checkpoints, seconds, int(disk), ratio, speed_age(speed),
+                   collect_seconds)
 
 
 def observed_ratio(speed: dict[str, Any] | None, workers: int) -> float | None:

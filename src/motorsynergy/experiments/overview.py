@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import heapq
 import time
 from collections.abc import Mapping, Sequence
 from typing import Any, TextIO
@@ -23,9 +24,13 @@ class Overview:
 
     def __init__(self, title: str, jobs: Sequence[Job], n_workers: int, stream: TextIO | None = None,
                  *, every: float = 60.0, tty: bool | None = None,
-                 estimates: Mapping[str, float] | None = None) -> None:
+                 estimates: Mapping[str, float] | None = None,
+                 after_training: Mapping[str, float] | None = None) -> None:
         self.title = title
         self.estimates = dict(estimates or {})
+        #: per job label, the estimated seconds of its collection (``JobCost.collect_seconds``): what is
+        #: left once its training stage's own time left has run out
+        self.after_training = dict(after_training or {})
         self.jobs = list(jobs)
         self.n_workers = max(1, n_workers)
         self.stream = stream
@@ -89,25 +94,42 @@ class Overview:
         return job.env_steps * rate if rate is not None else None
 
     def eta(self) -> float | None:
-        """Seconds left: the running jobs' own estimates (else expected minus elapsed), plus the queued
-        jobs' expected seconds (:meth:`job_seconds`), over the workers; ``None`` when nothing is known."""
+        """Seconds until the last job ends; ``None`` when a job's time is not known.
+
+        Each running job has its stage's own time left (in training, plus its collection after it:
+        ``after_training`` x :meth:`calibration`), else, between stages, its expected seconds
+        (:meth:`job_seconds`) minus those it has run. The queued jobs are then given, longest first as
+        the executor takes them, to whichever worker is free first, and the time left is when the last
+        one ends. (The sum over the workers that this replaced said "9.4 s left" with two jobs running on
+        two workers and 22 s left: the mean of two jobs' remainders, not the longer one.)
+        """
         rate, calibration = self.seconds_per_step(), self.calibration()  # once, not per job
         running = [j for j in self.jobs if j.label in self.started and j.label not in self.finished]
         queued = [j for j in self.jobs if j.label not in self.started]
         now = time.time()
-        left = 0.0
-        for job in running:  # the job's own estimate; between stages (no estimate) the expected seconds
-            own = float(self.status.get(job.label, {}).get("eta") or 0.0)
+        busy: list[float] = []  # when each busy worker is free again
+        for job in running:
+            status = self.status.get(job.label, {})
+            own = float(status.get("eta") or 0.0)
             expected = self.job_seconds(job, rate, calibration)
-            if own <= 0 and expected is None:
+            if own > 0:
+                training = status.get("stage") == "train"
+                busy.append(own + (self.after_training.get(job.label, 0.0) * calibration if training else 0.0))
+            elif expected is not None:
+                busy.append(max(expected - (now - self.started[job.label]), 0.0))
+            else:
                 return None
-            left += own if own > 0 else max(expected - (now - self.started[job.label]), 0.0)
+        queue = []
         for job in queued:
             expected = self.job_seconds(job, rate, calibration)
             if expected is None:
                 return None
-            left += expected
-        left /= self.n_workers
+            queue.append(expected)
+        free = sorted(busy) + [0.0] * max(self.n_workers - len(busy), 0)
+        heapq.heapify(free)
+        for seconds in sorted(queue, reverse=True):
+            heapq.heappush(free, heapq.heappop(free) + seconds)
+        left = max(free, default=0.0) if running or queued else 0.0
         return max(left, 1.0) if running else left  # never "0 s left" while a job runs
 
     def header(self) -> str:

@@ -44,7 +44,7 @@ from motorsynergy.experiments.overview import Overview
 from motorsynergy.experiments.plan import Job, Plan, run_slug
 from motorsynergy.experiments.plan_file import load_plan
 from motorsynergy.experiments.progress import Progress
-from motorsynergy.experiments.schedule import cached_estimates, longest_first, record_finish
+from motorsynergy.experiments.schedule import cached_costs, longest_first, record_finish
 
 __all__ = ["JOB_STAGES", "JobResult", "Overview", "ReproduceResult", "find_job", "finish_plan", "job_files",
            "job_fingerprint", "read_status", "reproduce", "run_job", "run_local", "select_jobs", "stop_workers"]
@@ -215,9 +215,11 @@ def reproduce(
         raise MotorsynergyError(f"--jobs must be >= 1, got {jobs}", where="--jobs", fix="e.g. --jobs 2")
     out = ReproduceResult(experiment)
     with folder_lock(experiment, what=f"experiment {experiment}"):
-        estimates = cached_estimates(selected, int(jobs))  # plan's estimate, from the cached speeds
+        costs = cached_costs(selected, int(jobs))  # plan's estimate, from the cached speeds
+        estimates = {label: float(c.seconds or 0.0) for label, c in costs.items()}
         overview = Overview(f"{plan.name} at scale {scale!r}", selected, int(jobs), stream, tty=tty,
-                            estimates=estimates)
+                            estimates=estimates,
+                            after_training={label: float(c.collect_seconds or 0.0) for label, c in costs.items()})
         if runner is None:
             if executor == "local":
                 runner = run_local

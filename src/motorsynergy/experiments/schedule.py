@@ -13,14 +13,14 @@ import json
 import time
 from collections.abc import Sequence
 
-from motorsynergy.experiments.cost import cpu_model, job_cost, learner_shape, read_cache, write_cache
+from motorsynergy.experiments.cost import JobCost, cpu_model, job_cost, learner_shape, read_cache, write_cache
 from motorsynergy.experiments.plan import Job
 
-__all__ = ["cached_estimates", "last_finish", "longest_first", "record_finish"]
+__all__ = ["cached_costs", "cached_estimates", "last_finish", "longest_first", "record_finish"]
 
 
-def cached_estimates(jobs: Sequence[Job], workers: int | None = None) -> dict[str, float]:
-    """Each job's estimated seconds on one core (:func:`job_cost`) from the cached speeds alone, by label.
+def cached_costs(jobs: Sequence[Job], workers: int | None = None) -> dict[str, JobCost]:
+    """Each job's cost (:func:`job_cost`) from the cached speeds alone, by label.
 
     Nothing is measured, and JAX's backend is not started (the coordinator of ``reproduce`` must not
     take GPU memory), so a shape's speed is the cached one of this CPU model and JAX version where
@@ -28,7 +28,12 @@ def cached_estimates(jobs: Sequence[Job], workers: int | None = None) -> dict[st
     """
     speeds = _cached_speeds_by_shape()
     costs = (job_cost(job, speeds.get(json.dumps(learner_shape(job))), workers) for job in jobs)
-    return {c.job.label: c.seconds for c in costs if c.seconds is not None}
+    return {c.job.label: c for c in costs if c.seconds is not None}
+
+
+def cached_estimates(jobs: Sequence[Job], workers: int | None = None) -> dict[str, float]:
+    """Each job's estimated seconds on one core from the cached speeds alone, by label (:func:`cached_costs`)."""
+    return {label: float(c.seconds) for label, c in cached_costs(jobs, workers).items() if c.seconds is not None}
 
 
 def _finish_key(experiment: str) -> str:
