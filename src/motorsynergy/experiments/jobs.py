@@ -27,7 +27,6 @@ from motorsynergy.threads import SINGLE_THREAD_BLAS_ENV
 
 __all__ = [
     "JOB_STAGES",
-    "SINGLE_THREAD_ENV",
     "JobResult",
     "accelerator_backend",
     "find_job",
@@ -49,8 +48,6 @@ __all__ = [
 
 #: The stages of one job; summarize and report run once for the whole plan, after every job.
 JOB_STAGES = ("train", "collect", "analyze")
-#: Environment of a job process: single-threaded XLA and BLAS (one process per core is fastest).
-SINGLE_THREAD_ENV = dict(SINGLE_THREAD_BLAS_ENV)
 
 
 def run_job(job: Job, progress: Progress | None = None) -> Any:
@@ -235,7 +232,7 @@ def worker_env(gpu_processes: int = 0, side_by_side: int = 1) -> dict[str, str]:
     env = dict(os.environ)
     env.setdefault(PROCESSES_ENV, str(max(1, usable_cores() // max(1, int(side_by_side)))))
     env.setdefault("XLA_FLAGS", XLA_SINGLE_THREAD)
-    for key, value in SINGLE_THREAD_ENV.items():
+    for key, value in SINGLE_THREAD_BLAS_ENV.items():  # one process per core is fastest
         env.setdefault(key, value)
     if gpu_processes:
         env.setdefault("XLA_PYTHON_CLIENT_MEM_FRACTION", f"{0.9 / gpu_processes:.2f}")

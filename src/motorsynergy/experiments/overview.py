@@ -125,11 +125,11 @@ class Overview:
             if expected is None:
                 return None
             queue.append(expected)
-        free = sorted(busy) + [0.0] * max(self.n_workers - len(busy), 0)
+        free = busy + [0.0] * max(self.n_workers - len(busy), 0)  # never empty: n_workers >= 1
         heapq.heapify(free)
         for seconds in sorted(queue, reverse=True):
             heapq.heappush(free, heapq.heappop(free) + seconds)
-        left = max(free, default=0.0) if running or queued else 0.0
+        left = max(free)  # 0 when nothing runs or waits
         return max(left, 1.0) if running else left  # never "0 s left" while a job runs
 
     def header(self) -> str:
