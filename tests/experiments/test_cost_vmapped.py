@@ -18,6 +18,7 @@ import pytest
 from motorsynergy.experiments import cost
 from motorsynergy.experiments.plan_file import load_plan
 from motorsynergy.experiments.progress import format_seconds
+from plan_helpers import VMAPPED_PLAN
 
 SPEED = {"train": 400.0, "eval": 2000.0, "rollout": 5000.0, "startup": 5.0, "process": 2.0,
          "model": cost.SPEED_MODEL, "measured": 1234.0}
@@ -75,7 +76,7 @@ def test_the_speed_of_a_vmapped_job_is_measured_with_all_its_seeds(tmp_path, mon
 
     plan = tmp_path / "vm.toml"
     plan.write_text(VMAPPED_PLAN)
-    (job,) = load_plan(plan).jobs("tiny", tmp_path, vmap_seeds=True)
+    (job,) = load_plan(plan).jobs("gpu", tmp_path, vmap_seeds=True)
     built, rates = [], []
     real_trainer, real_rate = rl.Trainer, cost._rollout_rate
 
@@ -156,31 +157,3 @@ def test_a_vmapped_job_without_a_measured_speed_has_no_estimate(tmp_path, monkey
     looped = [dataclasses.replace(j, config=dataclasses.replace(
         j.config, train=dataclasses.replace(j.config.train, seed_batching="loop"))) for j in vmapped]
     assert cost.speed_key(looped[0]) != cost.speed_key(vmapped[0])  # looping several seeds is another speed
-
-
-VMAPPED_PLAN = """[plan]
-name = "vm"
-
-[scales.tiny]
-seeds = [1, 2]
-epochs = 1
-epoch_length = 100
-warmup_steps = 50
-batch_size = 16
-eval_episodes = 1
-algo_config = { hidden = [8, 8] }
-collect = { n_episodes = 3, n_steps = 60 }
-
-[scales.tiny.analysis]
-window = "fixed"
-start = 0
-length = 40
-desired_dist = false
-x_speed_index = false
-n_episodes = 3
-n_components = 3
-
-[[runs]]
-name = "A"
-env_id = "VA-Energy0-v0"
-"""

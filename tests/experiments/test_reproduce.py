@@ -23,6 +23,7 @@ from motorsynergy.experiments.plan_file import load_plan
 from motorsynergy.experiments.progress import format_seconds
 from motorsynergy.experiments.reproduce import JobResult, Overview, reproduce, select_jobs
 from motorsynergy.experiments.schedule import longest_first
+from plan_helpers import VMAPPED_PLAN
 
 ROOT = Path(__file__).resolve().parents[2]
 
@@ -549,34 +550,7 @@ def test_a_killed_reproduce_resumes_without_redoing_finished_runs(smoke):
 
 
 # ------------------------------------------------------------------------------- vmapped seeds (GPU path)
-VMAPPED = """[plan]
-name = "vm"
-
-[scales.gpu]
-vmap_seeds = true
-seeds = [1, 2]
-epochs = 2
-checkpoint_every = 1
-epoch_length = 100
-warmup_steps = 50
-batch_size = 16
-eval_episodes = 0
-algo_config = { hidden = [8, 8] }
-collect = { n_episodes = 3, n_steps = 60 }
-
-[scales.gpu.analysis]
-window = "fixed"
-start = 0
-length = 40
-desired_dist = false
-x_speed_index = false
-n_episodes = 3
-n_components = 3
-
-[[runs]]
-name = "A"
-env_id = "VA-Energy0-v0"
-"""
+# the plan: plan_helpers.VMAPPED_PLAN
 
 
 def test_a_gpu_scale_groups_the_seeds_of_a_run_and_falls_back_without_a_gpu(tmp_path, monkeypatch):
@@ -584,7 +558,7 @@ def test_a_gpu_scale_groups_the_seeds_of_a_run_and_falls_back_without_a_gpu(tmp_
 
     from motorsynergy.experiments import jobs as jobs_module
 
-    path = _plan(tmp_path, VMAPPED)
+    path = _plan(tmp_path, VMAPPED_PLAN)
     seen = []
 
     class Stop(Exception):
@@ -610,10 +584,10 @@ def test_a_gpu_scale_groups_the_seeds_of_a_run_and_falls_back_without_a_gpu(tmp_
 
 
 def test_vmapped_jobs_vmap_their_seeds_unless_the_scale_says_loop(tmp_path):
-    plan = load_plan(_plan(tmp_path, VMAPPED))
+    plan = load_plan(_plan(tmp_path, VMAPPED_PLAN))
     assert [j.config.train.seed_batching for j in plan.jobs("gpu", tmp_path, vmap_seeds=True)] == ["vmap"]
     assert [j.config.train.seed_batching for j in plan.jobs("gpu", tmp_path)] == ["auto", "auto"]  # one a seed
-    looped_text = VMAPPED.replace("vmap_seeds = true", 'vmap_seeds = true\nseed_batching = "loop"')
+    looped_text = VMAPPED_PLAN.replace("vmap_seeds = true", 'vmap_seeds = true\nseed_batching = "loop"')
     looped = load_plan(_plan(tmp_path, looped_text))
     assert [j.config.train.seed_batching for j in looped.jobs("gpu", tmp_path, vmap_seeds=True)] == ["loop"]
 
@@ -621,7 +595,7 @@ def test_vmapped_jobs_vmap_their_seeds_unless_the_scale_says_loop(tmp_path):
 def test_a_vmapped_job_trains_every_seed_of_its_run_in_one_process(tmp_path):
     import io
 
-    path = _plan(tmp_path, VMAPPED)
+    path = _plan(tmp_path, VMAPPED_PLAN)
     out = io.StringIO()
     result = reproduce(path, "gpu", results=tmp_path, stream=out, vmap_seeds=True)  # forced, here on the CPU
     assert not result.failures, out.getvalue()
@@ -644,7 +618,7 @@ def test_jobs_auto_measures_real_processes_side_by_side(tmp_path):
     """The real measurement: 1 and 2 training processes of a tiny plan started together (no mock)."""
     from motorsynergy.experiments.concurrency import measure_concurrency
 
-    plan = load_plan(_plan(tmp_path, VMAPPED))
+    plan = load_plan(_plan(tmp_path, VMAPPED_PLAN))
     job = plan.jobs("gpu", tmp_path)[0]
     entry = measure_concurrency(plan, job, cores=2, steps=100)
     assert set(entry["rates"]) == {"1", "2"} and all(r > 0 for r in entry["rates"].values())
