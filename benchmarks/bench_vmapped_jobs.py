@@ -24,13 +24,7 @@ import tempfile
 import time
 from pathlib import Path
 
-
-def job_phase(experiment: Path) -> float:
-    """Seconds from the first job's start to the last job's end, from the jobs' status files."""
-    statuses = [json.loads(p.read_text()) for p in sorted((experiment / "jobs").glob("*.json"))]
-    if not statuses or any(s.get("state") != "done" for s in statuses):
-        raise SystemExit(f"{experiment}: not every job is done")
-    return max(s["updated"] for s in statuses) - min(s["started"] for s in statuses)
+from bench_plan_wall import job_phase  # first job started to last job ended, from the status files
 
 
 def final_returns(experiment: Path) -> dict[str, float]:
@@ -57,7 +51,7 @@ def run_once(args: argparse.Namespace, vmapped: bool, results: Path) -> dict[str
         raise SystemExit(f"reproduce failed ({done.returncode}):\n{done.stdout[-3000:]}\n{done.stderr[-3000:]}")
     experiment = results / f"{args.plan}-{args.scale}"
     return {"vmapped": vmapped, "wall_s": wall, "cpu_s": (after.ru_utime - before.ru_utime)
-            + (after.ru_stime - before.ru_stime), "job_phase_s": job_phase(experiment),
+            + (after.ru_stime - before.ru_stime), "job_phase_s": job_phase(experiment)[0],
             "final_returns": final_returns(experiment)}
 
 
