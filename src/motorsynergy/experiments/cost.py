@@ -163,6 +163,8 @@ def learner_shape(job: Job) -> list[Any]:
     shape: list[Any] = [train.algo, hidden, int(train.batch_size), dtype, *_dims(job)]
     if job.vmapped:  # several seeds a process train at another speed (the module docstring)
         shape.append({"seeds": len(job.all_seeds), "seed_batching": str(train.seed_batching)})
+    if train.learner_state != "leaves":  # a flat learner state trains at another speed (TrainConfig)
+        shape.append({"learner_state": str(train.learner_state)})
     return shape
 
 

@@ -185,6 +185,13 @@ class TrainConfig:
     single-seed runs in the last float bits), ``"loop"`` (one compiled update called per seed; each
     seed bit-equal to its single-seed run; about as fast as vmap on a CPU, where the update is
     arithmetic-bound), or ``"auto"`` (``"loop"`` on CPU, ``"vmap"`` elsewhere)."""
+    learner_state: Literal["leaves", "flat"] = "leaves"
+    """How the learning call holds each seed's learner state: ``"leaves"`` (one device buffer per array, 74
+    for SAC; the papers' numbers of every earlier version) or ``"flat"`` (one buffer per dtype, sliced inside
+    the call: 1.3-1.6x the env steps/s of a 64x64 training loop on a CPU, nothing at 256x256, but XLA fuses
+    the update differently and the numbers move by one ulp, then diverge as another seed would;
+    docs/benchmarks.md, section 16). Recorded in run.json; checkpoints are the same either way, so a resume
+    may switch it."""
     resume: bool = False
     """Continue from the last complete checkpoint of every seed instead of refusing an existing run."""
 

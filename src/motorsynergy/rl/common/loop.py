@@ -45,6 +45,7 @@ from motorsynergy.rl.common.device_buffer import make_buffer
 from motorsynergy.rl.common.envs import EnvShape, describe_env, env_metadata, make_env
 from motorsynergy.rl.common.evaluate import EVAL_INFO_TERMS
 from motorsynergy.rl.common.evaluate import evaluate as evaluate_seeds
+from motorsynergy.rl.common.flatstate import FlatLayout, flat_functions
 from motorsynergy.rl.common.hoststate import HostState
 from motorsynergy.rl.common.interrupt import Interruptible
 from motorsynergy.rl.common.progress_csv import ProgressLog
@@ -171,9 +172,12 @@ class Trainer:
         states = [init(algo_config, obs_dim, act_dim, jax.random.PRNGKey(s)) for s in self.seeds]
         self._template = states[0]
         functions = learner_functions(self.algorithm, algo_config, obs_dim, act_dim)
+        layout = FlatLayout(states[0]) if config.learner_state == "flat" else None
+        if layout is not None:
+            functions = flat_functions(layout, functions)
         self.seed_batch: SeedBatch = seed_batch(config.seed_batching)(
             len(self.seeds), functions["step_one"], functions["act_one"], functions["eval_one"],
-            functions["step_many_one"], functions["policy_of"])
+            functions["step_many_one"], functions["policy_of"], layout)
         self.seed_batch.set_states(states)
         self.metric_names = self._metric_names(functions["update"])
         self.logs = [ProgressLog(run / "progress.csv", self.metric_names) for run in self.runs]
@@ -294,7 +298,8 @@ class Trainer:
         self.record.open_segment(event="resume" if resumed else "start", epoch=self.epoch,
                                  target_epochs=cfg.epochs, overrides=self._resume_changes,
                                  buffer_restored=self.buffer_restored if resumed else None,
-                                 seeds_vmapped=self.vmapped)  # per segment: a resume may switch it
+                                 seeds_vmapped=self.vmapped,  # per segment: a resume may switch it
+                                 learner_state=cfg.learner_state)
         self.record.write("running", self.epoch, resumed_from_epoch=self.epoch if resumed else None)
         try:
             with Interruptible("motorsynergy train") as stop:

@@ -6,7 +6,8 @@ every interruption. ``run.json`` keeps ``history``, one entry per start or resum
     {"event": "start" | "resume", "epoch": E0, "target_epochs": E, "started_at": ISO time,
      "buffer_restored": true | false | null (start), "overrides": {key: {"from": a, "to": b}},
      "seeds_vmapped": bool (this command trained its seeds in one vmapped call, which rounds
-     differently from one seed a call), "command": "motorsynergy train ...", "pid": ..., "host": ...,
+     differently from one seed a call), "learner_state": "leaves" | "flat" (how its learning call held
+     the learner state; "flat" rounds differently), "command": "motorsynergy train ...", "pid": ..., "host": ...,
      "motorsynergy_version": ..., "git_commit": sha | null, "git_dirty": bool | null,
      "ended_at": ISO time, "end_epoch": E1, "end_status": "complete" | "interrupted" | "failed"}
 
@@ -69,9 +70,10 @@ def code_provenance() -> dict[str, Any]:
 
 
 def history_entry(event: str, epoch: int, target_epochs: int, *, buffer_restored: bool | None,
-                  overrides: dict[str, Any], seeds_vmapped: bool = False) -> dict[str, Any]:
+                  overrides: dict[str, Any], seeds_vmapped: bool = False,
+                  learner_state: str = "leaves") -> dict[str, Any]:
     """One ``history`` entry of ``run.json`` (see the module docstring); ``ended_*`` are added at the end."""
     return {"event": event, "epoch": int(epoch), "target_epochs": int(target_epochs), "started_at": now(),
             "buffer_restored": buffer_restored, "overrides": overrides, "seeds_vmapped": seeds_vmapped,
-            "command": command_line(),
+            "learner_state": learner_state, "command": command_line(),
             "pid": os.getpid(), "host": socket.gethostname(), **code_provenance()}

@@ -18,7 +18,9 @@ not the whole learner state. At the shipped scales' learner shapes (64x64 with b
 batch 256) this gives the numbers of five separate batch arrays bit for bit (``scripts/learner_fingerprint.py``
 on every body of the plans); at 8x8 with batch 32 (the smoke scale), XLA fuses the split into its small
 matrix products and the numbers move by one ulp (docs/benchmarks.md, section 12). The learner state itself
-stays one buffer per leaf: packed into three flat buffers it moves the numbers at every width.
+stays one buffer per leaf by default: packed into three flat buffers (``layout``, :mod:`.flatstate`,
+``TrainConfig.learner_state = "flat"``) a 64x64 training loop runs 1.3-1.6x faster, but the numbers move
+by one ulp.
 
 The metrics of each step stay on the device until :meth:`SeedBatch.stack_metrics` stacks an epoch's of them
 in one jitted call and reads them once (reading them step by step cost 94-152 µs per env step on a 2-core
@@ -33,6 +35,8 @@ from typing import Any
 import jax
 import jax.numpy as jnp
 import numpy as np
+
+from motorsynergy.rl.common.flatstate import FlatLayout
 
 __all__ = ["LoopedSeeds", "SeedBatch", "VmappedSeeds", "seed_batch"]
 
@@ -58,8 +62,12 @@ class SeedBatch:
     """
 
     def __init__(self, n_seeds: int, step_one: StepOne, act_one: ActOne, eval_one: EvalOne,
-                 step_many_one: StepManyOne | None = None, policy_of: PolicyOf | None = None) -> None:
+                 step_many_one: StepManyOne | None = None, policy_of: PolicyOf | None = None,
+                 layout: FlatLayout | None = None) -> None:
         self.n_seeds = int(n_seeds)
+        #: with a layout, each seed's state is held as its flat buffers (the functions must take those,
+        #: :func:`.flatstate.flat_functions`); :meth:`set_states` and :meth:`states` still speak trees
+        self.layout = layout
         self.policy_of: PolicyOf = policy_of if policy_of is not None else (lambda state: state)
         self.step_fn, self.act_fn, self.eval_fn = self._jit(step_one, act_one, eval_one)
         self.step_many_fn = self._jit_many(step_many_one) if step_many_one is not None else None
@@ -76,15 +84,22 @@ class SeedBatch:
         raise NotImplementedError
 
     def set_states(self, states: Sequence[Any]) -> None:
-        """Hold ``states`` (one per seed), as fresh device buffers.
+        """Hold ``states`` (one learner-state tree per seed), as fresh device buffers.
 
         Fresh either way: the jitted steps donate the state, and an init that aliases two fields (say,
         target = online params) would otherwise donate one buffer twice.
         """
-        raise NotImplementedError
+        self._hold([self.layout.pack_host(st) for st in states] if self.layout is not None else list(states))
 
     def states(self) -> list[Any]:
-        """The learner state of each seed (host copies)."""
+        """The learner state of each seed (host copies, trees whatever the layout)."""
+        held = self._held()
+        return [self.layout.unpack_host(h) for h in held] if self.layout is not None else held
+
+    def _hold(self, states: list[Any]) -> None:
+        raise NotImplementedError
+
+    def _held(self) -> list[Any]:
         raise NotImplementedError
 
     def act(self, obs: np.ndarray) -> np.ndarray:
@@ -128,10 +143,10 @@ class VmappedSeeds(SeedBatch):
 
         return jax.jit(step_many, donate_argnums=0)
 
-    def set_states(self, states: Sequence[Any]) -> None:
+    def _hold(self, states: list[Any]) -> None:
         self.state = jax.tree.map(lambda *xs: jnp.stack(xs), *states)
 
-    def states(self) -> list[Any]:
+    def _held(self) -> list[Any]:
         host = jax.device_get(self.state)
         return [jax.tree.map(lambda x, k=k: x[k], host) for k in range(self.n_seeds)]
 
@@ -167,10 +182,10 @@ class LoopedSeeds(SeedBatch):
     def _jit_many(self, step_many_one: StepManyOne) -> Any:
         return jax.jit(step_many_one, donate_argnums=0)
 
-    def set_states(self, states: Sequence[Any]) -> None:
+    def _hold(self, states: list[Any]) -> None:
         self.state = [jax.tree.map(lambda x: jnp.array(x, copy=True), st) for st in states]
 
-    def states(self) -> list[Any]:
+    def _held(self) -> list[Any]:
         return list(jax.device_get(self.state))
 
     def act(self, obs: np.ndarray) -> np.ndarray:
