@@ -13,7 +13,8 @@ In one process, on one core (run it under ``taskset -c N``), for each network wi
 
 ``--seeds 1 3 8 --seed-batching vmap`` measures each count of seeds trained together in the process (the
 learner states stacked and ``jax.vmap``-ed: one call for all seeds); steps/s and shares are then totals
-over the seeds, and the flops per step are per seed (docs/benchmarks.md, section 15).
+over the seeds, and the flops per step are per seed (docs/benchmarks.md, section 15). ``--learner-state leaves
+flat`` measures the learner state held one buffer per array and as flat buffers (section 16).
 
 Run from the repository root (XLA single-threaded, as the jobs run)::
 
@@ -60,11 +61,12 @@ def matmul_ceiling(n: int = 1024) -> float:
 
 
 def measure(hidden: int, batch: int, steps: int, env_id: str, n_seeds: int = 1,
-            seed_batching: str = "loop") -> dict[str, float]:
+            seed_batching: str = "loop", learner_state: str = "leaves") -> dict[str, float]:
     """One width's figures; with ``n_seeds`` > 1 the loop steps every seed each env step (rates are totals)."""
     tmp = tempfile.mkdtemp()
     trainer = Trainer(TrainConfig(env_id=env_id, algo="sac", algo_config=SACConfig(hidden=(hidden, hidden)),
                                   seeds=tuple(range(1, n_seeds + 1)), seed_batching=seed_batching,
+                                  learner_state=learner_state,
                                   epochs=1, epoch_length=steps, warmup_steps=1000, batch_size=batch,
                                   eval_episodes=0, checkpoint_every=10, results=tmp))
     trainer.collector.warmup(1000)
@@ -95,6 +97,7 @@ def measure(hidden: int, batch: int, steps: int, env_id: str, n_seeds: int = 1,
 
     call_wall, call_cpu = timed(call, 500)
     return {"hidden": hidden, "batch": batch, "seeds": n_seeds, "seed_batching": seed_batching,
+            "learner_state": learner_state,
             "flops_per_step": flops, "loop_steps_per_s": n_seeds * steps / loop_wall,
             "loop_cpu_per_wall": loop_cpu / loop_wall,
             "env_step_us": env_wall / 500 * 1e6, "sample_us": sample_wall / 500 * 1e6,
@@ -113,15 +116,17 @@ def main() -> None:
                    help="seeds per process; each count is measured (steps/s and shares are totals over the seeds)")
     p.add_argument("--seed-batching", choices=("loop", "vmap"), default="loop",
                    help="how a count above 1 holds its seeds (1 seed is always the single-seed path)")
+    p.add_argument("--learner-state", nargs="+", choices=("leaves", "flat"), default=["leaves"],
+                   help="TrainConfig.learner_state; each is measured (against the same ceiling)")
     p.add_argument("--out", default=str(ROOT / "benchmarks" / "out" / "ceiling.json"))
     args = p.parse_args()
     ceiling = matmul_ceiling()
     rows = []
     for i, hidden in enumerate(args.hidden):
         batch = args.batch[i] if args.batch else (128 if hidden <= 64 else 256)
-        for n_seeds in args.seeds:
+        for n_seeds, layout in ((n, layout) for n in args.seeds for layout in args.learner_state):
             mode = args.seed_batching if n_seeds > 1 else "loop"  # one seed: the shipped single-seed path
-            row = measure(hidden, batch, args.steps, args.env, n_seeds, mode)
+            row = measure(hidden, batch, args.steps, args.env, n_seeds, mode, layout)
             row["ceiling_gflops"] = ceiling
             row["share_of_ceiling"] = row["flops_per_step"] * row["loop_steps_per_s"] / (ceiling * 1e9)
             row["call_share_of_ceiling"] = (n_seeds * row["flops_per_step"] / (row["call_us"] * 1e-6)
