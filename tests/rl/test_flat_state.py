@@ -96,3 +96,15 @@ def test_vmapped_flat_seeds_agree_with_vmapped_leaves(tmp_path) -> None:
 def test_an_unknown_layout_is_refused() -> None:
     with pytest.raises(MotorsynergyError, match=r"learner_state must be one of .leaves., .flat."):
         TrainConfig(learner_state="packed")  # type: ignore[arg-type]
+
+
+def test_flat_k_updates_per_call_agree_with_the_leaves(tmp_path) -> None:
+    """The scanned K-update call (``updates_per_call``) takes and returns the flat buffers too."""
+    base = {**BASE, "eval_episodes": 0, "epochs": 1, "seeds": (3,), "updates_per_call": 4}
+    train(TrainConfig(**base, results=str(tmp_path / "leaves")))
+    flat = Trainer(TrainConfig(**base, learner_state="flat", results=str(tmp_path / "flat")))
+    flat.run()
+    assert isinstance(flat.seed_batch.state[0], tuple)
+    a, b = _learner(tmp_path / "leaves", 3, 1), _learner(tmp_path / "flat", 3, 1)
+    for k in a:
+        np.testing.assert_allclose(b[k], a[k], rtol=1e-3, atol=1e-4, err_msg=k)
