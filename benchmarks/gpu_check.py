@@ -11,7 +11,8 @@ It prints and writes, on the default JAX device:
 * the share of a step spent in physics (the envs stepped alone) and in the learner (the vmapped call
   alone on a fixed batch), for each seed count, with the replay ring on the GPU (``buffer_device="device"``,
   the GPU default), and once more for the middle seed count with the host ring, for the gain of the device
-  ring;
+  ring, and once with the learner state held as flat buffers (``learner_state="flat"``: three device
+  buffers a call instead of 74; docs/benchmarks.md, section 16);
 * the first 100 updates' agreement with the CPU: the same seed's losses and parameters after 100
   updates on the same fixed batches, GPU against CPU (``jax.devices("cpu")``), as the largest relative
   difference (float tolerance, not bits: the GPU's kernels sum in another order).
@@ -43,13 +44,15 @@ ROOT = Path(__file__).resolve().parents[1]
 ENV = "HalfCheetah-Energy0-v0"
 
 
-def loop_speed(n_seeds: int, steps: int, buffer_device: str = "device") -> dict[str, float]:
-    """Steps/s of the loop with ``n_seeds`` vmapped seeds and the replay ring on ``buffer_device``, and the
-    physics and learner shares of a step."""
+def loop_speed(n_seeds: int, steps: int, buffer_device: str = "device",
+               learner_state: str = "leaves") -> dict[str, float]:
+    """Steps/s of the loop with ``n_seeds`` vmapped seeds, the replay ring on ``buffer_device`` and the
+    learner state held as ``learner_state``, and the physics and learner shares of a step."""
     tmp = tempfile.mkdtemp()
     trainer = Trainer(TrainConfig(env_id=ENV, algo="sac", seeds=tuple(range(1, n_seeds + 1)), epochs=1,
                                   epoch_length=steps, warmup_steps=1000, eval_episodes=0, checkpoint_every=10,
-                                  results=tmp, seed_batching="vmap", buffer_device=buffer_device))
+                                  results=tmp, seed_batching="vmap", buffer_device=buffer_device,
+                                  learner_state=learner_state))
     trainer.collector.warmup(1000)
     trainer.collector.learn(100, trainer.seed_batch)  # compile
     start = time.perf_counter()
@@ -65,7 +68,8 @@ def loop_speed(n_seeds: int, steps: int, buffer_device: str = "device") -> dict[
     for _ in range(200):
         trainer.seed_batch.learn(batch, obs)
     learner = (time.perf_counter() - start) / 200
-    return {"seeds": n_seeds, "buffer": buffer_device, "env_steps_per_s": n_seeds / loop,
+    return {"seeds": n_seeds, "buffer": buffer_device, "learner_state": learner_state,
+            "env_steps_per_s": n_seeds / loop,
             "physics_share": physics / loop, "learner_share": learner / loop}
 
 
@@ -108,6 +112,7 @@ def main() -> int:
     result = {"device": str(jax.devices()[0].device_kind), "jax": jax.__version__,
               "loop": [loop_speed(n, args.steps) for n in args.seeds],
               "host_buffer": loop_speed(args.seeds[len(args.seeds) // 2], args.steps, "host"),
+              "flat_state": loop_speed(args.seeds[len(args.seeds) // 2], args.steps, "device", "flat"),
               "agreement": agreement()}
     print(json.dumps(result, indent=2))
     Path(args.out).parent.mkdir(parents=True, exist_ok=True)
