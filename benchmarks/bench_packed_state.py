@@ -10,7 +10,8 @@ XLA from fusing across the packing, and so keeps the numbers of the leaf-per-buf
 In one process on one core (``taskset``, XLA single-threaded), HalfCheetah-Energy0-v0, for each learner shape:
 
 * ``leaves``: the call as it is (:func:`motorsynergy.rl.common.loop.learner_functions`' ``step_one``, donated);
-* ``packed``: the same function with the state unpacked from flat buffers at the start and packed at the end;
+* ``packed``: the same function with the state unpacked from flat buffers at the start and packed at the end
+  (:class:`motorsynergy.rl.common.flatstate.FlatLayout`, what ``--learner-state flat`` trains with);
 * ``packed+barrier``: the same with an optimization barrier on the unpacked and on the updated state.
 
 Each variant runs ``--steps`` chained updates from the same state on the same batches (host sample included,
@@ -45,34 +46,11 @@ import jax.numpy as jnp
 import numpy as np
 
 from motorsynergy.rl import SACConfig, TD3Config, TrainConfig, Trainer
+from motorsynergy.rl.common.flatstate import FlatLayout
 from motorsynergy.rl.common.loop import learner_functions
 
 ROOT = Path(__file__).resolve().parents[1]
 VARIANTS = ("leaves", "packed", "packed+barrier")
-
-
-class FlatLayout:
-    """Where each leaf of a learner state lies in one flat buffer per dtype (leaves in tree order)."""
-
-    def __init__(self, template: Any) -> None:
-        leaves, self.treedef = jax.tree.flatten(template)
-        self.dtypes = sorted({np.dtype(x.dtype).str for x in leaves})
-        offsets = dict.fromkeys(self.dtypes, 0)
-        self.slots: list[tuple[int, int, int, tuple[int, ...]]] = []  # (buffer, offset, size, shape)
-        for x in leaves:
-            dtype, size = np.dtype(x.dtype).str, int(np.prod(x.shape))
-            self.slots.append((self.dtypes.index(dtype), offsets[dtype], size, tuple(x.shape)))
-            offsets[dtype] += size
-
-    def pack(self, state: Any) -> tuple[jax.Array, ...]:
-        groups: list[list[jax.Array]] = [[] for _ in self.dtypes]
-        for (buffer, _, _, _), x in zip(self.slots, jax.tree.leaves(state), strict=True):
-            groups[buffer].append(jnp.ravel(x))
-        return tuple(jnp.concatenate(g) for g in groups)
-
-    def unpack(self, flats: tuple[jax.Array, ...]) -> Any:
-        leaves = [jax.lax.slice(flats[b], (o,), (o + n,)).reshape(shape) for b, o, n, shape in self.slots]
-        return jax.tree.unflatten(self.treedef, leaves)
 
 
 def packed_step(step_one: Callable, layout: FlatLayout, barrier: bool) -> Callable:

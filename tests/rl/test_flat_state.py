@@ -82,11 +82,15 @@ def test_flat_resume_is_exact_and_a_resume_may_switch_the_layout(tmp_path) -> No
 
 
 def test_vmapped_flat_seeds_agree_with_vmapped_leaves(tmp_path) -> None:
-    base = {**BASE, "eval_episodes": 0, "epochs": 1, "seeds": (4, 5), "seed_batching": "vmap"}
-    train(TrainConfig(**base, results=str(tmp_path / "leaves")))
+    base = {**BASE, "epochs": 1, "seeds": (4, 5), "seed_batching": "vmap"}
+    leaves = Trainer(TrainConfig(**base, results=str(tmp_path / "leaves")))
+    leaves.run()
     flat = Trainer(TrainConfig(**base, learner_state="flat", results=str(tmp_path / "flat")))
-    flat.run()
+    flat.run()  # its evaluation episodes act from the stacked flat buffers
     assert flat.vmapped and flat.step_fn._cache_size() == 1
+    obs = np.random.default_rng(1).normal(size=(2, 4, 3)).astype(np.float32)
+    flat.seed_batch.set_states(leaves.states())
+    np.testing.assert_array_equal(flat.seed_batch.eval_actions(obs), leaves.seed_batch.eval_actions(obs))
     for seed in (4, 5):
         a, b = _learner(tmp_path / "leaves", seed, 1), _learner(tmp_path / "flat", seed, 1)
         for k in a:
