@@ -10,7 +10,8 @@ two versions of the code and compare::
         PYTHONPATH=/path/to/old/src python scripts/learner_fingerprint.py --out old.json
     XLA_FLAGS=... python scripts/learner_fingerprint.py --out new.json --compare old.json
 
-``--compare`` exits 1 and names the cases whose hashes differ. The hashes depend on the machine (XLA's CPU
+``--compare`` exits 1 and names the cases whose hashes differ. ``--learner-state flat`` fingerprints the
+flat learner state (docs/training.md, "Speed notes"), whose numbers are its own: compare it with flat runs. The hashes depend on the machine (XLA's CPU
 kernels differ between instruction sets), so compare two runs on the same machine.
 """
 
@@ -46,14 +47,15 @@ CASES: tuple[tuple[str, str, int, int], ...] = (
 )
 
 
-def fingerprint(env_id: str, algo: str, width: int, batch: int, steps: int) -> dict[str, str | float]:
+def fingerprint(env_id: str, algo: str, width: int, batch: int, steps: int,
+                learner_state: str = "leaves") -> dict[str, str | float]:
     """Hashes of one seed's learner after ``steps`` updates (state, metrics, actions), and the seconds taken."""
     from motorsynergy.rl import SACConfig, TD3Config, TrainConfig, Trainer
 
     algo_config = (SACConfig if algo == "sac" else TD3Config)(hidden=(width, width))
     trainer = Trainer(TrainConfig(env_id=env_id, algo=algo, algo_config=algo_config, epochs=1, epoch_length=steps,
                                   warmup_steps=2 * batch, batch_size=batch, eval_episodes=0, seeds=(1,),
-                                  checkpoint_every=1, results=tempfile.mkdtemp()))
+                                  checkpoint_every=1, learner_state=learner_state, results=tempfile.mkdtemp()))
     trainer.collector.warmup(trainer.warmup_steps)
     actions: list[np.ndarray] = []
     learn = trainer.seed_batch.learn
@@ -92,13 +94,15 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--out", required=True, help="JSON file to write")
     parser.add_argument("--compare", help="an earlier --out file: exit 1 if any case differs from it")
     parser.add_argument("--only", nargs="*", help="env ids to run (default: every case)")
+    parser.add_argument("--learner-state", choices=("leaves", "flat"), default="leaves",
+                        help="TrainConfig.learner_state (docs/training.md, 'Speed notes'); compare like with like")
     args = parser.parse_args(argv)
-    out = {"steps": args.steps, "cases": {}}
+    out = {"steps": args.steps, "learner_state": args.learner_state, "cases": {}}
     for env_id, algo, width, batch in CASES:
         if args.only and env_id not in args.only:
             continue
         key = f"{env_id} {algo} {width}x{width} batch {batch}"
-        out["cases"][key] = fingerprint(env_id, algo, width, batch, args.steps)
+        out["cases"][key] = fingerprint(env_id, algo, width, batch, args.steps, args.learner_state)
         print(key, out["cases"][key], flush=True)
     with open(args.out, "w") as f:
         json.dump(out, f, indent=1)
@@ -106,8 +110,10 @@ def main(argv: list[str] | None = None) -> int:
         return 0
     with open(args.compare) as f:
         before = json.load(f)
-    if before["steps"] != args.steps:
-        print(f"cannot compare: {args.compare} has {before['steps']} steps, this run {args.steps}")
+    if before["steps"] != args.steps or before.get("learner_state", "leaves") != args.learner_state:
+        then = before.get("learner_state", "leaves")
+        print(f"cannot compare: {args.compare} has {before['steps']} steps with the {then} learner state, "
+              f"this run {args.steps} with the {args.learner_state}")
         return 2
     differ = []
     for key, now in out["cases"].items():
