@@ -11,8 +11,9 @@ two versions of the code and compare::
     XLA_FLAGS=... python scripts/learner_fingerprint.py --out new.json --compare old.json
 
 ``--compare`` exits 1 and names the cases whose hashes differ. ``--learner-state flat`` fingerprints the
-flat learner state (docs/training.md, "Speed notes"), whose numbers are its own: compare it with flat runs. The hashes depend on the machine (XLA's CPU
-kernels differ between instruction sets), so compare two runs on the same machine.
+flat learner state (docs/training.md, "Speed notes"), whose numbers are its own: compare it with flat runs.
+The hashes depend on the machine (XLA's CPU kernels differ between instruction sets), so compare two runs
+on the same machine.
 """
 
 from __future__ import annotations
