@@ -97,6 +97,12 @@ def test_vmapped_flat_seeds_agree_with_vmapped_leaves(tmp_path) -> None:
             np.testing.assert_allclose(b[k], a[k], rtol=1e-3, atol=1e-4, err_msg=f"seed {seed} {k}")
 
 
+def test_a_state_that_cannot_be_flattened_is_refused_clearly() -> None:
+    state = {"params": np.zeros(3, np.float32), "key": jax.random.key(0)}  # a typed key has no numpy dtype
+    with pytest.raises(MotorsynergyError, match=r"plain numeric array.*\['key'\].*--learner-state leaves"):
+        FlatLayout(state)
+
+
 def test_an_unknown_layout_is_refused() -> None:
     with pytest.raises(MotorsynergyError, match=r"learner_state must be one of .leaves., .flat."):
         TrainConfig(learner_state="packed")  # type: ignore[arg-type]

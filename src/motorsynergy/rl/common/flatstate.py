@@ -25,6 +25,8 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
+from motorsynergy.errors import MotorsynergyError
+
 __all__ = ["FlatLayout", "flat_functions"]
 
 
@@ -37,6 +39,14 @@ class FlatLayout:
 
     def __init__(self, template: Any) -> None:
         leaves, self.treedef = jax.tree.flatten(template)
+        for path, x in jax.tree_util.tree_flatten_with_path(template)[0]:
+            if not isinstance(getattr(x, "dtype", None), np.dtype):  # e.g. a typed PRNG key (jax.random.key)
+                raise MotorsynergyError(
+                    f"learner_state = 'flat' needs every leaf of the learner state to be a plain numeric array; "
+                    f"{jax.tree_util.keystr(path) or 'the state'} has dtype {getattr(x, 'dtype', type(x))}",
+                    where="training config, learner_state",
+                    fix="use --learner-state leaves for this algorithm, or hold its keys as "
+                        "jax.random.PRNGKey arrays")
         self.dtypes: list[np.dtype] = sorted({np.dtype(x.dtype) for x in leaves}, key=lambda d: d.str)
         offsets = [0] * len(self.dtypes)
         #: per leaf: (buffer index, offset, size, shape)
