@@ -38,8 +38,9 @@ class FlatLayout:
     """
 
     def __init__(self, template: Any) -> None:
-        leaves, self.treedef = jax.tree.flatten(template)
-        for path, x in jax.tree_util.tree_flatten_with_path(template)[0]:
+        with_paths, self.treedef = jax.tree_util.tree_flatten_with_path(template)
+        leaves = [x for _, x in with_paths]
+        for path, x in with_paths:
             if not isinstance(getattr(x, "dtype", None), np.dtype):  # e.g. a typed PRNG key (jax.random.key)
                 raise MotorsynergyError(
                     f"learner_state = 'flat' needs every leaf of the learner state to be a plain numeric array; "
@@ -57,18 +58,19 @@ class FlatLayout:
             offsets[buffer] += size
         self.sizes = tuple(offsets)
 
-    def _check(self, leaves: list[Any]) -> None:
+    def _by_buffer(self, leaves: list[Any]) -> list[list[Any]]:
+        """The leaves sorted into their buffers, in order (each buffer's list to be raveled and joined)."""
         if len(leaves) != len(self.slots):
             raise ValueError(f"a learner state of {len(leaves)} leaves, the layout has {len(self.slots)}")
+        groups: list[list[Any]] = [[] for _ in self.dtypes]
+        for (buffer, _, _, _), x in zip(self.slots, leaves, strict=True):
+            groups[buffer].append(x)
+        return groups
 
     def pack(self, state: Any) -> tuple[jax.Array, ...]:
         """The state's leaves raveled and concatenated, one buffer per dtype (traceable)."""
-        leaves = jax.tree.leaves(state)
-        self._check(leaves)
-        groups: list[list[jax.Array]] = [[] for _ in self.dtypes]
-        for (buffer, _, _, _), x in zip(self.slots, leaves, strict=True):
-            groups[buffer].append(jnp.ravel(x))
-        return tuple(jnp.concatenate(group) for group in groups)
+        return tuple(jnp.concatenate([jnp.ravel(x) for x in group])
+                     for group in self._by_buffer(jax.tree.leaves(state)))
 
     def unpack(self, flats: tuple[jax.Array, ...]) -> Any:
         """The state back from its flat buffers (traceable; static slices)."""
@@ -77,12 +79,9 @@ class FlatLayout:
 
     def pack_host(self, state: Any) -> tuple[np.ndarray, ...]:
         """:meth:`pack` with numpy, on host copies of the leaves (exact)."""
-        leaves = [np.asarray(x) for x in jax.tree.leaves(jax.device_get(state))]
-        self._check(leaves)
-        groups: list[list[np.ndarray]] = [[] for _ in self.dtypes]
-        for (buffer, _, _, _), x in zip(self.slots, leaves, strict=True):
-            groups[buffer].append(x.astype(self.dtypes[buffer], copy=False).ravel())
-        return tuple(np.concatenate(group) for group in groups)
+        groups = self._by_buffer([np.asarray(x) for x in jax.tree.leaves(jax.device_get(state))])
+        return tuple(np.concatenate([x.astype(dtype, copy=False).ravel() for x in group])
+                     for dtype, group in zip(self.dtypes, groups, strict=True))
 
     def unpack_host(self, flats: tuple[np.ndarray, ...]) -> Any:
         """:meth:`unpack` with numpy: one copied array per leaf (exact)."""
@@ -100,23 +99,18 @@ def flat_functions(layout: FlatLayout, functions: dict[str, Callable]) -> dict[s
     and acts with the policy's parameters inside; ``policy_of`` is then the identity (the whole flat state
     goes to ``eval_one``: three buffers, fewer than the policy's own six).
     """
-    step_one, step_many_one, act_one = functions["step_one"], functions["step_many_one"], functions["act_one"]
     policy_apply, policy_of = functions["eval_one"], functions["policy_of"]
 
-    def flat_step_one(flats: Any, packed: jax.Array, obs: jax.Array) -> tuple[Any, jax.Array, jax.Array]:
-        state, metrics, action = step_one(layout.unpack(flats), packed, obs)
-        return layout.pack(state), metrics, action
+    def on_flats(fn: Callable) -> Callable:
+        """``fn(state, *args) -> (state, *outputs)`` as ``(flats, *args) -> (flats, *outputs)``."""
+        def flat_fn(flats: Any, *args: jax.Array) -> tuple[Any, ...]:
+            state, *outputs = fn(layout.unpack(flats), *args)
+            return (layout.pack(state), *outputs)
 
-    def flat_step_many_one(flats: Any, packed: jax.Array, obs: jax.Array) -> tuple[Any, jax.Array, jax.Array]:
-        state, metrics, action = step_many_one(layout.unpack(flats), packed, obs)
-        return layout.pack(state), metrics, action
-
-    def flat_act_one(flats: Any, obs: jax.Array) -> tuple[Any, jax.Array]:
-        state, action = act_one(layout.unpack(flats), obs)
-        return layout.pack(state), action
+        return flat_fn
 
     def flat_eval_one(flats: Any, obs: jax.Array) -> jax.Array:
         return policy_apply(policy_of(layout.unpack(flats)), obs)
 
-    return {**functions, "step_one": flat_step_one, "step_many_one": flat_step_many_one, "act_one": flat_act_one,
+    return {**functions, **{name: on_flats(functions[name]) for name in ("step_one", "step_many_one", "act_one")},
             "eval_one": flat_eval_one, "policy_of": lambda flats: flats}
