@@ -13,20 +13,15 @@ import jax
 import numpy as np
 import pytest
 
+from learner_helpers import checkpoint_learner, same_learner
 from motorsynergy.errors import MotorsynergyError
 from motorsynergy.rl import SACConfig, TD3Config, TrainConfig, Trainer, train
 from motorsynergy.rl.common.flatstate import FlatLayout
 from motorsynergy.rl.registry import get_algorithm
-from motorsynergy.rundata import checkpoint_dir, run_dir
+from motorsynergy.rundata import run_dir
 
 BASE = dict(env_id="Pendulum-v1", algo_config=SACConfig(hidden=(16, 16)), epoch_length=100, warmup_steps=64,
             batch_size=32, buffer_size=1000, eval_episodes=1, checkpoint_every=1)
-
-
-def _learner(results, seed: int, epoch: int, algo: str = "sac") -> dict[str, np.ndarray]:
-    path = checkpoint_dir(run_dir(results, "default", "Pendulum-v1", algo, seed), epoch) / "learner.npz"
-    with np.load(path, allow_pickle=False) as f:
-        return {k: f[k] for k in f.files}
 
 
 @pytest.mark.parametrize("algo, config", [("sac", SACConfig(hidden=(8, 8))), ("td3", TD3Config(hidden=(8, 8)))])
@@ -55,7 +50,7 @@ def test_flat_training_agrees_with_the_leaves_to_float_tolerance_and_records_its
     flat.run()
     assert flat.seed_batch.layout is not None and leaves.seed_batch.layout is None
     assert isinstance(flat.seed_batch.state[0], tuple)  # three buffers, not the 74-leaf tree
-    a, b = _learner(tmp_path / "leaves", 1, 2), _learner(tmp_path / "flat", 1, 2)
+    a, b = checkpoint_learner(tmp_path / "leaves", 1, 2), checkpoint_learner(tmp_path / "flat", 1, 2)
     assert a.keys() == b.keys()
     for k in a:  # the same checkpoint format, the same numbers up to XLA's rounding
         np.testing.assert_allclose(b[k], a[k], rtol=1e-3, atol=1e-4, err_msg=k)
@@ -73,8 +68,8 @@ def test_flat_resume_is_exact_and_a_resume_may_switch_the_layout(tmp_path) -> No
     train(TrainConfig(**BASE, **exact, epochs=2, learner_state="flat", results=str(tmp_path / "resumed")))
     resumed = str(tmp_path / "resumed")
     train(TrainConfig(**BASE, **exact, epochs=3, learner_state="flat", resume=True, results=resumed))
-    a, b = _learner(tmp_path / "full", 2, 3), _learner(tmp_path / "resumed", 2, 3)
-    assert a.keys() == b.keys() and all(np.array_equal(a[k], b[k]) for k in a)
+    a, b = checkpoint_learner(tmp_path / "full", 2, 3), checkpoint_learner(tmp_path / "resumed", 2, 3)
+    assert same_learner(a, b)
     train(TrainConfig(**BASE, **exact, epochs=4, resume=True, results=str(tmp_path / "resumed")))  # leaves now
     meta = json.loads((run_dir(tmp_path / "resumed", "default", "Pendulum-v1", "sac", 2) / "run.json").read_text())
     assert [(h["event"], h["learner_state"]) for h in meta["history"]] == [
@@ -92,7 +87,7 @@ def test_vmapped_flat_seeds_agree_with_vmapped_leaves(tmp_path) -> None:
     flat.seed_batch.set_states(leaves.states())
     np.testing.assert_array_equal(flat.seed_batch.eval_actions(obs), leaves.seed_batch.eval_actions(obs))
     for seed in (4, 5):
-        a, b = _learner(tmp_path / "leaves", seed, 1), _learner(tmp_path / "flat", seed, 1)
+        a, b = checkpoint_learner(tmp_path / "leaves", seed, 1), checkpoint_learner(tmp_path / "flat", seed, 1)
         for k in a:
             np.testing.assert_allclose(b[k], a[k], rtol=1e-3, atol=1e-4, err_msg=f"seed {seed} {k}")
 
@@ -115,6 +110,6 @@ def test_flat_k_updates_per_call_agree_with_the_leaves(tmp_path) -> None:
     flat = Trainer(TrainConfig(**base, learner_state="flat", results=str(tmp_path / "flat")))
     flat.run()
     assert isinstance(flat.seed_batch.state[0], tuple)
-    a, b = _learner(tmp_path / "leaves", 3, 1), _learner(tmp_path / "flat", 3, 1)
+    a, b = checkpoint_learner(tmp_path / "leaves", 3, 1), checkpoint_learner(tmp_path / "flat", 3, 1)
     for k in a:
         np.testing.assert_allclose(b[k], a[k], rtol=1e-3, atol=1e-4, err_msg=k)

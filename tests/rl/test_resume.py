@@ -13,6 +13,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from learner_helpers import checkpoint_learner, same_learner
 from motorsynergy.cli import main
 from motorsynergy.rl import SACConfig, TrainConfig, Trainer, list_checkpoints, train
 from motorsynergy.rundata import checkpoint_dir, run_dir
@@ -25,13 +26,7 @@ ARGS = ["train", "--env", "Pendulum-v1", "--algo", "sac", "--epochs", "6", "--ep
 
 
 def _learner(results: Path, seed: int, epoch: int = 6) -> dict[str, np.ndarray]:
-    path = checkpoint_dir(run_dir(results, "default", "Pendulum-v1", "sac", seed), epoch) / "learner.npz"
-    with np.load(path, allow_pickle=False) as f:
-        return {k: f[k] for k in f.files}
-
-
-def _equal(a: dict, b: dict) -> bool:
-    return a.keys() == b.keys() and all(np.array_equal(a[k], b[k]) for k in a)
+    return checkpoint_learner(results, seed, epoch)
 
 
 def _start(results: Path, *extra: str) -> subprocess.Popen:
@@ -60,8 +55,8 @@ def test_sigkill_resume_is_bit_exact_and_seeds_equal_single_runs(tmp_path) -> No
     done = [e for e, _ in list_checkpoints(run)]
     assert done and done[-1] < 6, f"the kill came too late to test anything: {done}"
     assert main([*ARGS, "--seed", "2", "--resume", "--results", str(tmp_path / "killed")]) == 0
-    assert _equal(_learner(tmp_path / "killed", 2), _learner(tmp_path / "full", 2))
-    assert not _equal(_learner(tmp_path / "full", 1), _learner(tmp_path / "full", 2))
+    assert same_learner(_learner(tmp_path / "killed", 2), _learner(tmp_path / "full", 2))
+    assert not same_learner(_learner(tmp_path / "full", 1), _learner(tmp_path / "full", 2))
     rows = (run / "progress.csv").read_text().splitlines()
     assert [int(r.split(",")[0]) for r in rows[1:]] == list(range(1, 7))
 
@@ -75,12 +70,7 @@ def test_vmapped_seeds_match_single_seed_runs_closely(tmp_path) -> None:
     assert vmapped.vmapped and vmapped.step_fn._cache_size() == 1  # one compile for both seeds
     train(TrainConfig(**base, seeds=(5,), seed_batching="loop", results=str(tmp_path / "s")))
 
-    def load(results: str) -> dict:
-        path = checkpoint_dir(run_dir(tmp_path / results, "default", "Pendulum-v1", "sac", 5), 1) / "learner.npz"
-        with np.load(path) as f:
-            return {k: f[k] for k in f.files}
-
-    v, s = load("v"), load("s")
+    v, s = checkpoint_learner(tmp_path / "v", 5, 1), checkpoint_learner(tmp_path / "s", 5, 1)
     for k in v:
         np.testing.assert_allclose(v[k], s[k], rtol=1e-3, atol=1e-4, err_msg=k)
 
