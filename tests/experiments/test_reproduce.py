@@ -349,6 +349,9 @@ def test_every_local_worker_gets_its_share_of_a_gpus_memory(tmp_path, monkeypatc
         def poll(self):
             return 0
 
+        def wait(self, timeout=None):
+            return 0
+
     import types
 
     monkeypatch.setattr(local, "subprocess", types.SimpleNamespace(Popen=Finished, STDOUT=subprocess.STDOUT,
@@ -356,7 +359,7 @@ def test_every_local_worker_gets_its_share_of_a_gpus_memory(tmp_path, monkeypatc
     plan = load_plan(_plan(tmp_path, GOOD.replace("epochs = 2", "epochs = 2\nseeds = [1, 2]")))
     jobs = plan.jobs("tiny", tmp_path)
     view = Overview("mine", jobs, 2, io.StringIO(), every=1e9, tty=False)
-    results = local.run_local(plan, jobs, tmp_path, tmp_path / "mine-tiny", 2, view, poll=0.0)
+    results = local.run_local(plan, jobs, tmp_path, tmp_path / "mine-tiny", 2, view, poll=0.0, reuse=False)
     assert len(results) == 2 and len(seen) == 2
     assert all(env["XLA_PYTHON_CLIENT_MEM_FRACTION"] == "0.45" for env in seen)
 

@@ -101,7 +101,7 @@ def handle(args: argparse.Namespace) -> int:
             # a recorded ratio already holds the contention of that many jobs side by side
             parallel = speedup if speedup is not None and not scaled else jobs
             how = (f"measured {speedup:.2f}x one job" if speedup is not None and not scaled
-                   else "one single-threaded process per job")
+                   else "one single-threaded job per worker")
             if vmapped:
                 how += ", the seeds of each run vmapped in it (reproduce --vmap-seeds)"
             if scaled:

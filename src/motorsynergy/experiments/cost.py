@@ -20,7 +20,10 @@ All are measured as **CPU time** of one single-threaded process, not wall time: 
 gets one core, so its wall time is its CPU time when the cores are busy with jobs, and a measurement
 taken while the machine was loaded does not then predict slow jobs on an idle one. ``n_steps`` is the
 rollout length: an upper bound for tasks that can terminate early. On a CPU the jobs run one per core
-(``--jobs N``): wall time ≈ the job-hours / N.
+(``--jobs N``): wall time ≈ the job-hours / N. A local worker runs job after job in one process
+(docs/reproducing.md, "Workers run job after job"), so a job after the first of its worker pays no
+``t_process`` and less ``t_start``; the estimate still counts both for every job (a few seconds per job, a
+few per cent of a quick plan, too high), and the ratio that ``reproduce`` records (below) folds that in.
 
 A job of several seeds in one process (``reproduce --vmap-seeds``, and a GPU scale on a GPU) is a shape
 of its own, measured with all its seeds (their count and ``seed_batching`` are part of the key): at 64x64

@@ -42,7 +42,9 @@ __all__ = [
     "run_job",
     "select_jobs",
     "with_parent_death_signal",
+    "worker_args",
     "worker_argv",
+    "worker_command",
     "worker_env",
 ]
 
@@ -181,11 +183,20 @@ def job_files(experiment: Path, job: Job) -> tuple[Path, Path]:
     return jobs_dir(experiment) / f"{stem}.log", jobs_dir(experiment) / f"{stem}.json"
 
 
+def worker_command() -> list[str]:
+    """The command of a worker process, without its arguments (:mod:`motorsynergy.experiments.worker`)."""
+    return [sys.executable, "-m", "motorsynergy.experiments.worker"]
+
+
+def worker_args(plan: Plan, job: Job, results: str | Path, status: Path) -> list[str]:
+    """The worker's arguments for ``job``: on its command line, or in a request to a serving worker."""
+    return ["--plan", str(plan.path), "--scale", job.scale, "--run", job.run, "--seed", str(job.seed),
+            "--results", str(results), "--status", str(status), *(["--vmap-seeds"] if job.vmapped else [])]
+
+
 def worker_argv(plan: Plan, job: Job, results: str | Path, status: Path) -> list[str]:
-    """The command line of the process that runs ``job``."""
-    return [sys.executable, "-m", "motorsynergy.experiments.worker", "--plan", str(plan.path), "--scale",
-            job.scale, "--run", job.run, "--seed", str(job.seed), "--results", str(results),
-            "--status", str(status), *(["--vmap-seeds"] if job.vmapped else [])]
+    """The command line of the process that runs ``job`` (alone)."""
+    return worker_command() + worker_args(plan, job, results, status)
 
 
 def retry_command(source: str, job: Job, results: str | Path, executor: str = "local",

@@ -1,10 +1,11 @@
-"""One job of a plan in its own process: ``python -m motorsynergy.experiments.worker --plan ... --seed K``.
+"""The process that runs a plan's jobs: ``python -m motorsynergy.experiments.worker --plan ... --seed K``.
 
-``motorsynergy reproduce`` starts one such process per job (locally, or inside a Ray task), each
-single-threaded (one per core is fastest for these networks, docs/training.md). The worker runs the
-job's train → collect → analyze (:func:`motorsynergy.experiments.jobs.run_job`), prints its
-progress lines to its log, and keeps a small JSON status file current for the live overview.
-Exit status: 0 done, 1 failed (the message is the last line of the log), 130 interrupted.
+``motorsynergy reproduce`` runs each job in such a process, single-threaded (one per core is fastest for
+these networks, docs/training.md): inside a Ray task one process per job; locally one process per worker
+slot that runs job after job (``--serve``, :func:`serve`), until a job fails. The worker runs the job's train →
+collect → analyze (:func:`motorsynergy.experiments.jobs.run_job`), prints its progress lines to its log,
+and keeps a small JSON status file current for the live overview.
+Exit status of one job: 0 done, 1 failed (the message is the last line of the log), 130 interrupted.
 """
 
 from __future__ import annotations
@@ -18,7 +19,7 @@ import traceback
 from pathlib import Path
 from typing import Any
 
-__all__ = ["StatusWriter", "main"]
+__all__ = ["StatusWriter", "main", "run_one", "serve"]
 
 
 class StatusWriter:
@@ -50,17 +51,36 @@ class StatusWriter:
                    values=dict(event.values or {}), detail=event.detail)
 
 
-def main(argv: list[str] | None = None) -> int:
+def _parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(prog="python -m motorsynergy.experiments.worker",
-                                     description="Run one (run, seed) job of a plan.")
-    parser.add_argument("--plan", required=True, help="plan name (paper1, ...) or TOML file")
-    parser.add_argument("--scale", required=True)
-    parser.add_argument("--run", required=True, help="the run's name in the plan")
-    parser.add_argument("--seed", required=True, type=int)
+                                     description="Run one (run, seed) job of a plan, or (--serve) the jobs "
+                                                 "its coordinator sends, one after the other.")
+    parser.add_argument("--serve", action="store_true",
+                        help="read jobs from standard input, one JSON line each ({\"args\": [...], \"log\": "
+                             "PATH}), and answer each with {\"code\": N} on standard output")
+    parser.add_argument("--plan", help="plan name (paper1, ...) or TOML file")
+    parser.add_argument("--scale")
+    parser.add_argument("--run", help="the run's name in the plan")
+    parser.add_argument("--seed", type=int)
     parser.add_argument("--vmap-seeds", action="store_true", help="the run's job that trains all its seeds")
-    parser.add_argument("--results", required=True)
+    parser.add_argument("--results")
     parser.add_argument("--status", help="JSON status file to keep current")
+    return parser
+
+
+def _job_args(parser: argparse.ArgumentParser, argv: list[str] | None) -> argparse.Namespace:
     args = parser.parse_args(argv)
+    if not args.serve:
+        missing = [f"--{name}" for name in ("plan", "scale", "run", "seed", "results")
+                   if getattr(args, name) is None]
+        if missing:
+            parser.error(f"the following arguments are required: {', '.join(missing)}")
+    return args
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = _parser()
+    args = _job_args(parser, argv)
     import signal
 
     # Ctrl-C stops a job cleanly even when the coordinator was started with SIGINT ignored (a shell's
@@ -71,6 +91,13 @@ def main(argv: list[str] | None = None) -> int:
 
     prefer_single_threaded_xla()  # before JAX starts
     use_compilation_cache()  # the plan's other jobs compiled the same programs
+    if args.serve:
+        return serve(parser)
+    return run_one(args)
+
+
+def run_one(args: argparse.Namespace) -> int:
+    """Run the job ``args`` names; its exit status (0 done, 1 failed, 130 interrupted)."""
     from motorsynergy.errors import MotorsynergyError
     from motorsynergy.experiments.jobs import find_job, run_job
     from motorsynergy.experiments.plan_file import load_plan
@@ -105,6 +132,50 @@ def main(argv: list[str] | None = None) -> int:
 
         status.write(state="done", fingerprint=job_fingerprint(job))
     return 0
+
+
+def serve(parser: argparse.ArgumentParser) -> int:
+    """Run the jobs that arrive on standard input, one after the other, in this one process.
+
+    Why: a fresh process per job pays the interpreter, the imports and the tracing of the learner's programs
+    each time, 2.5-3 s of a quick plan's 70-120 s jobs (docs/benchmarks.md, section 17); a process that
+    stays keeps them. Each request is one JSON line, ``{"args": [worker arguments], "log": path}``; the
+    job's output (Python's and the libraries' own, file descriptors 1 and 2) goes to ``log``, and the answer
+    ``{"code": N}`` to the standard output this process was started with. A job that did not end well (1
+    failed, 130 interrupted) ends the process with its code: whatever it left behind cannot reach the next
+    job, which its coordinator gives to a fresh process. End of input ends it with 0.
+    """
+    import gc
+
+    answers = os.fdopen(os.dup(1), "w", encoding="utf-8")
+    quiet = os.open(os.devnull, os.O_WRONLY)
+    _output_to(quiet)
+    try:
+        for line in sys.stdin:
+            if not line.strip():
+                continue
+            request = json.loads(line)
+            log = os.open(request["log"], os.O_WRONLY | os.O_APPEND | os.O_CREAT, 0o644)
+            _output_to(log)
+            os.close(log)
+            code = run_one(_job_args(parser, [str(a) for a in request["args"]]))
+            _output_to(quiet)
+            answers.write(json.dumps({"code": code}) + "\n")
+            answers.flush()
+            if code != 0:
+                return code
+            gc.collect()  # the job's replay buffer and learner, before the next one's
+    except KeyboardInterrupt:  # waiting for a job when Ctrl-C came
+        return 130
+    return 0
+
+
+def _output_to(fd: int) -> None:
+    """Point this process's standard output and error (the file descriptors, for C libraries too) at ``fd``."""
+    sys.stdout.flush()
+    sys.stderr.flush()
+    os.dup2(fd, 1)
+    os.dup2(fd, 2)
 
 
 if __name__ == "__main__":
