@@ -32,7 +32,8 @@ import sys
 import time
 from pathlib import Path
 
-from motorsynergy.experiments.cost import cpu_model, plan_costs
+from motorsynergy.experiments.cost import cpu_model, plan_costs, plan_job_seconds
+from motorsynergy.experiments.executors.local import reuses_workers
 from motorsynergy.experiments.plan_file import load_plan
 
 
@@ -73,11 +74,13 @@ def main() -> None:
     raw = plan_costs(plan, args.scale, args.results, measure=False, vmap_seeds=args.vmap_seeds)
     if any(c.seconds is None for c in costs):
         raise SystemExit("no cached speed for some jobs: run `motorsynergy plan` for this plan once first")
-    estimate = sum(c.seconds for c in costs) / args.jobs
+    # as `plan` sums them: the local workers run job after job, a fresh process's start once per worker
+    estimate = plan_job_seconds(costs, args.jobs, reused=reuses_workers()) / args.jobs
     out: dict = {"plan": args.plan, "scale": args.scale, "jobs": args.jobs, "vmap_seeds": args.vmap_seeds,
                  "date": time.strftime("%Y-%m-%d"),
                  "machine": cpu_model(), "cpus": os.cpu_count(),
-                 "estimate_s": estimate, "unscaled_estimate_s": sum(c.seconds for c in raw) / args.jobs}
+                 "estimate_s": estimate, "reused_workers": reuses_workers(),
+                 "unscaled_estimate_s": plan_job_seconds(raw, args.jobs, reused=reuses_workers()) / args.jobs}
     if not args.read:
         wall, before = time.perf_counter(), os.times()
         subprocess.run([sys.executable, "-m", "motorsynergy", "reproduce", args.plan, "--scale", args.scale,

@@ -134,7 +134,9 @@ def test_plan_costs_the_vmapped_jobs_with_their_own_speed(tmp_path):
     vmapped = subprocess.run([*argv, "--vmap-seeds"], capture_output=True, text=True, check=True, env=env).stdout
     assert "time/run" in vmapped and "4 runs, 4 jobs (one a run, its seeds vmapped), 600,000 training" in vmapped
     assert " 1,2,3 " in vmapped and "     50,000 " in vmapped  # the seeds of one job; steps are each seed's
-    total = sum(cost.job_cost(j, fast).seconds for j in jobs)
+    # two workers, job after job: only the first job of each pays a fresh process's start (7 s)
+    start = fast["process"] + fast["startup"]
+    total = sum(cost.job_cost(j, fast).seconds for j in jobs) - (len(jobs) - 2) * start
     assert f"about {format_seconds(total / 2)} of jobs on this machine" in vmapped
     assert "vmapped in it (reproduce --vmap-seeds)" in vmapped
     looped = subprocess.run(argv, capture_output=True, text=True, check=True, env=env).stdout

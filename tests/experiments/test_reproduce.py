@@ -246,7 +246,8 @@ def test_plan_prints_a_small_plans_time_in_minutes_and_seconds(tmp_path):
                          env={**os.environ, "XDG_CACHE_HOME": str(tmp_path)}).stdout
     per_seed = [job_cost(job, speed).seconds for job in jobs]
     assert "time/seed" in out and " h " not in out.split("claims:")[0]
-    assert f"about {format_seconds(sum(per_seed) / 2)} of jobs on this machine" in out
+    # two workers, job after job: the start-up (5 s) once per worker, not for the other jobs
+    assert f"about {format_seconds((sum(per_seed) - 5.0 * (len(jobs) - 2)) / 2)} of jobs on this machine" in out
     assert "the last time here" not in out
     env = {**os.environ, "XDG_CACHE_HOME": str(tmp_path)}
     subprocess.run([sys.executable, "-c", "from motorsynergy.experiments.schedule import record_finish; "

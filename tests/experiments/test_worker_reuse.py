@@ -12,6 +12,9 @@ import subprocess
 import sys
 from pathlib import Path
 
+import pytest
+
+from motorsynergy.experiments import cost
 from motorsynergy.experiments.executors import local
 from motorsynergy.experiments.jobs import worker_command, worker_env
 from motorsynergy.experiments.overview import Overview
@@ -50,6 +53,7 @@ def test_one_worker_runs_every_job_with_the_numbers_of_a_process_per_job(tmp_pat
     served, served_experiment = _run(tmp_path, "served", reuse=True)
     alone, alone_experiment = _run(tmp_path, "alone", reuse=False)
     assert [r.returncode for r in served] == [0, 0, 0] and [r.returncode for r in alone] == [0, 0, 0]
+    assert [r.reused for r in served] == [False, True, True] and not any(r.reused for r in alone)
     assert len({_status(served_experiment, s)["pid"] for s in (1, 2, 3)}) == 1  # one process, job after job
     assert len({_status(alone_experiment, s)["pid"] for s in (1, 2, 3)}) == 3
     for seed in (1, 2, 3):
@@ -100,3 +104,44 @@ def test_a_worker_that_dies_in_a_job_reports_its_signal(tmp_path):
     worker.process.send_signal(signal.SIGKILL)
     assert local._wait_for_a_job([worker], 60.0) == [worker]
     assert worker.ended_job() == -signal.SIGKILL
+
+
+def _three_costs(tmp_path):
+    path = tmp_path / "plan.toml"
+    path.write_text(THREE_SEEDS)
+    jobs = load_plan(path).jobs("tiny", tmp_path)
+    speed = {"train": 100.0, "rollout": 1000.0, "eval": 500.0, "startup": 7.0, "process": 3.0}
+    costs = [cost.job_cost(job, speed) for job in jobs]
+    extra = (0.0, 50.0, 20.0)  # three different lengths
+    return [dataclasses.replace(c, seconds=c.seconds + e) for c, e in zip(costs, extra, strict=True)]
+
+
+def test_a_plan_counts_a_fresh_process_start_once_per_worker(tmp_path):
+    costs = _three_costs(tmp_path)
+    assert all(c.start_seconds == pytest.approx(10.0) for c in costs)  # t_process + t_start
+    assert costs[0].reused_seconds == pytest.approx(costs[0].seconds - 10.0)
+    by_label = cost.with_reused_workers(costs, workers=2)
+    first, second, third = (c.job.label for c in costs)
+    # longest first: the 2nd and 3rd jobs start the two workers, the 1st follows in one of them
+    assert by_label == {second: pytest.approx(costs[1].seconds), third: pytest.approx(costs[2].seconds),
+                        first: pytest.approx(costs[0].seconds - 10.0)}
+    total = sum(c.seconds for c in costs)
+    assert cost.plan_job_seconds(costs, 2, reused=True) == pytest.approx(total - 10.0)
+    assert cost.plan_job_seconds(costs, 1, reused=True) == pytest.approx(total - 20.0)
+    assert cost.plan_job_seconds(costs, 3, reused=True) == pytest.approx(total)  # a worker for each
+    assert cost.plan_job_seconds(costs, 1, reused=False) == pytest.approx(total)  # a process per job
+
+
+def test_a_reused_jobs_time_is_compared_with_its_estimate_without_the_start(tmp_path, monkeypatch):
+    monkeypatch.setenv("XDG_CACHE_HOME", str(tmp_path / "cache"))
+    path = tmp_path / "plan.toml"
+    path.write_text(THREE_SEEDS.replace("epochs = 2", "epochs = 200"))  # jobs over the 30 s of start-up noise
+    jobs = load_plan(path).jobs("tiny", tmp_path)
+    speed = {"train": 100.0, "rollout": 1000.0, "eval": 500.0, "startup": 7.0, "process": 3.0,
+             "model": cost.SPEED_MODEL, "measured": 1.0}
+    cost.write_cache({cost.speed_key(jobs[0]): speed})
+    estimate = cost.job_cost(jobs[0], speed)
+    took = [(jobs[0], 1.5 * estimate.seconds), (jobs[1], 1.5 * estimate.reused_seconds),
+            (jobs[2], 1.5 * estimate.reused_seconds)]
+    ratios = cost.record_observed(took, workers=1, reused={jobs[1].label, jobs[2].label})
+    assert list(ratios.values()) == [pytest.approx(1.5)]

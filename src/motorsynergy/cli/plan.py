@@ -36,7 +36,8 @@ def handle(args: argparse.Namespace) -> int:
     from motorsynergy.rollouts.dispatch import prefer_single_threaded_xla
 
     prefer_single_threaded_xla()  # the speed is measured as the jobs will run: single-threaded
-    from motorsynergy.experiments.cost import plan_costs
+    from motorsynergy.experiments.cost import plan_costs, plan_job_seconds
+    from motorsynergy.experiments.executors.local import reuses_workers
     from motorsynergy.experiments.plan_file import load_plan
     from motorsynergy.experiments.schedule import last_finish
 
@@ -89,7 +90,9 @@ def handle(args: argparse.Namespace) -> int:
                   f"{_gb(sum(c.disk_bytes for c in items)):>9}")
         steps = sum(c.env_steps for c in costs)
         known = [c.seconds for c in costs if c.seconds is not None]
-        core_hours = sum(known) / 3600
+        # reproduce's local workers run job after job: the start of a fresh process once per worker
+        job_seconds = plan_job_seconds(costs, int(jobs), reused=reuses_workers())
+        core_hours = job_seconds / 3600
         one_a_run = " (one a run, its seeds vmapped)" if vmapped else ""
         print(f"  total: {len(by_run)} runs, {len(costs)} jobs{one_a_run}, {steps:,} training env steps, "
               f"{sum(c.rollout_steps for c in costs):,} rollout steps, {_gb(sum(c.disk_bytes for c in costs))}")
@@ -101,7 +104,9 @@ def handle(args: argparse.Namespace) -> int:
             # a recorded ratio already holds the contention of that many jobs side by side
             parallel = speedup if speedup is not None and not scaled else jobs
             how = (f"measured {speedup:.2f}x one job" if speedup is not None and not scaled
-                   else "one single-threaded job per worker")
+                   else "one single-threaded job per worker at a time")
+            if reuses_workers():
+                how += ", each worker's process started once"
             if vmapped:
                 how += ", the seeds of each run vmapped in it (reproduce --vmap-seeds)"
             if scaled:
@@ -111,7 +116,7 @@ def handle(args: argparse.Namespace) -> int:
             then = (f"then the summary, report, figures and claims ({_duration(finish)} the last time here)"
                     if finish is not None else "then the summary, report, figures and claims")
             print(f"  CPU: {core_hours:.2f} core-hours; with --jobs {jobs}: about "
-                  f"{_duration(sum(known) / parallel)} of jobs on this machine ({how}), {then}")
+                  f"{_duration(job_seconds / parallel)} of jobs on this machine ({how}), {then}")
         _print_speed_age(costs)
         _print_gpu(args.gpu_speed, by_run)
         _print_power(plan, scale)

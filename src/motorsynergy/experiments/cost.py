@@ -22,8 +22,9 @@ taken while the machine was loaded does not then predict slow jobs on an idle on
 rollout length: an upper bound for tasks that can terminate early. On a CPU the jobs run one per core
 (``--jobs N``): wall time ≈ the job-hours / N. A local worker runs job after job in one process
 (docs/reproducing.md, "Workers run job after job"), so a job after the first of its worker pays no
-``t_process`` and less ``t_start``; the estimate still counts both for every job (a few seconds per job, a
-few per cent of a quick plan, too high), and the ratio that ``reproduce`` records (below) folds that in.
+``t_process`` and almost no ``t_start`` (0.9-1.7 s of start-up, analysis and end against 3.0-4.3 s in a fresh
+process, docs/benchmarks.md, section 17): a plan's job seconds count the start of its N longest jobs, one per
+worker, and not of the others (:func:`with_reused_workers`).
 
 A job of several seeds in one process (``reproduce --vmap-seeds``, and a GPU scale on a GPU) is a shape
 of its own, measured with all its seeds (their count and ``seed_batching`` are part of the key): at 64x64
@@ -63,7 +64,7 @@ import json
 import os
 import platform
 import time
-from collections.abc import Sequence
+from collections.abc import Collection, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -71,8 +72,9 @@ from typing import Any
 from motorsynergy.experiments.plan import Job, Plan
 
 __all__ = ["MAX_SPEED_AGE_S", "SPEED_MODEL", "JobCost", "cache_path", "cpu_model", "job_cost", "learner_shape",
-           "measure_speed", "observed_ratio", "plan_costs", "read_cache", "record_observed", "speed_age",
-           "speed_key", "write_cache"]
+           "measure_speed", "observed_ratio", "plan_costs",
+           "plan_job_seconds", "read_cache", "record_observed", "speed_age",
+           "speed_key", "with_reused_workers", "write_cache"]
 
 #: Parameter copies in a checkpoint's learner state (online, target, two Adam moments, policy, slack).
 _PARAM_COPIES = 6
@@ -98,6 +100,15 @@ class JobCost:
     collect_seconds: float | None = None
     """The part of ``seconds`` after training, its collection (scaled as ``seconds``): what a job still has
     to do once its training stage's own time left has run out (``reproduce``'s overall time left)."""
+    start_seconds: float | None = None
+    """The part of ``seconds`` that a fresh process pays before the job's own work, ``t_process + t_start``
+    (scaled as ``seconds``): a job given to a local worker that ran one before pays almost none of it
+    (:func:`with_reused_workers`)."""
+
+    @property
+    def reused_seconds(self) -> float | None:
+        """``seconds`` without the fresh process's start: the job in a worker that ran one before."""
+        return None if self.seconds is None else self.seconds - (self.start_seconds or 0.0)
 
 
 def cache_path() -> Path:
@@ -299,10 +310,11 @@ def job_cost(job: Job, speed: dict[str, Any] | None, workers: int | None = None)
     steps_per_seed = epochs * length
     eval_steps = n_seeds * epochs * int(train.eval_episodes) * length
     collect_steps = n_seeds * collected * collect.n_episodes * collect.n_steps
-    seconds = collect_seconds = None
+    seconds = collect_seconds = start_seconds = None
     if speed:
         collect_seconds = collect_steps / speed["rollout"]
-        seconds = (speed.get("process", 0.0) + speed.get("startup", 0.0) + steps_per_seed / speed["train"]
+        start_seconds = speed.get("process", 0.0) + speed.get("startup", 0.0)
+        seconds = (start_seconds + steps_per_seed / speed["train"]
                    + eval_steps / speed.get("eval", speed["rollout"]) + collect_seconds)
     obs, act = _dims(job)
     hidden = list(getattr(train.algo_config, "hidden", (256, 256)))
@@ -315,8 +327,28 @@ def job_cost(job: Job, speed: dict[str, Any] | None, workers: int | None = None)
     if ratio is not None:
         seconds *= ratio
         collect_seconds *= ratio
+        start_seconds *= ratio
     return JobCost(job, env_steps, rollout_steps, checkpoints, seconds, int(disk), ratio, speed_age(speed),
-                   collect_seconds)
+                   collect_seconds, start_seconds)
+
+
+def plan_job_seconds(costs: Sequence[JobCost], workers: int, *, reused: bool) -> float:
+    """The job seconds of a plan run by ``workers`` workers: the sum of :func:`with_reused_workers` when they
+    run job after job (``reused``), else every job's ``seconds`` (a fresh process each); unknown costs count 0."""
+    if reused:
+        return sum(with_reused_workers(costs, workers).values())
+    return sum(float(c.seconds or 0.0) for c in costs)
+
+
+def with_reused_workers(costs: Sequence[JobCost], workers: int) -> dict[str, float]:
+    """Each job's seconds, by label, when ``workers`` local workers run them longest first, job after job.
+
+    The ``workers`` longest jobs start the workers and pay a fresh process's start (``seconds``); every
+    other job goes to a worker that ran one before (``reused_seconds``). Jobs without a cost are left out.
+    """
+    known = sorted((c for c in costs if c.seconds is not None), key=lambda c: -float(c.seconds or 0.0))
+    return {c.job.label: float((c.seconds if i < int(workers) else c.reused_seconds) or 0.0)
+            for i, c in enumerate(known)}
 
 
 def observed_ratio(speed: dict[str, Any] | None, workers: int) -> float | None:
@@ -330,11 +362,14 @@ def observed_ratio(speed: dict[str, Any] | None, workers: int) -> float | None:
     return float(observed["ratio"])
 
 
-def record_observed(results: Sequence[tuple[Job, float]], workers: int) -> dict[str, float]:
+def record_observed(results: Sequence[tuple[Job, float]], workers: int, *,
+                    reused: Collection[str] = ()) -> dict[str, float]:
     """Cache, per learner shape, the finished jobs' measured seconds over their estimate.
 
     ``results`` are (job, wall seconds of its process) of jobs that ran to the end, ``workers`` at a
-    time. Jobs under 30 s (start-up noise) are left out; a job of several seeds is its own shape.
+    time; the jobs labelled in ``reused`` ran in a worker that had run one before, and are compared with
+    their estimate without a fresh process's start (``JobCost.reused_seconds``).
+    Jobs under 30 s (start-up noise) are left out; a job of several seeds is its own shape.
     The ratio folds in what one short measurement cannot see: this machine's drift between processes
     (up to 1.4x between two processes here), contention between the jobs and their evaluations. Returns
     the ratios by shape; nothing is written when no shape has a measurement.
@@ -346,7 +381,8 @@ def record_observed(results: Sequence[tuple[Job, float]], workers: int) -> dict[
         speed = cache.get(key)
         if seconds < 30 or not isinstance(speed, dict) or "train" not in speed:
             continue
-        estimate = job_cost(job, speed).seconds
+        cost = job_cost(job, speed)
+        estimate = cost.reused_seconds if job.label in reused else cost.seconds
         if estimate:
             total = sums.setdefault(key, [0.0, 0.0, 0])
             total[0] += seconds

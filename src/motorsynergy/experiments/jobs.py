@@ -165,6 +165,8 @@ class JobResult:
     error: str = ""
     skipped: bool = False
     """Finished in an earlier call with the same config (no process started)."""
+    reused: bool = False
+    """Ran in a worker process that had run a job before (the local executor's workers run job after job)."""
 
     @property
     def ok(self) -> bool:

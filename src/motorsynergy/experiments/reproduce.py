@@ -27,8 +27,8 @@ from pathlib import Path
 from typing import Any, TextIO
 
 from motorsynergy.errors import MotorsynergyError
-from motorsynergy.experiments.cost import record_observed, speed_key
-from motorsynergy.experiments.executors.local import run_local, stop_workers
+from motorsynergy.experiments.cost import record_observed, speed_key, with_reused_workers
+from motorsynergy.experiments.executors.local import reuses_workers, run_local, stop_workers
 from motorsynergy.experiments.jobs import (
     JOB_STAGES,
     JobResult,
@@ -167,7 +167,7 @@ def _record_observed(results: Sequence[JobResult], workers: int, progress: Progr
     """Cache what the finished jobs took against plan's estimate, so that the next ``plan`` scales by it."""
     done = [(r.job, r.seconds) for r in results if r.ok and not r.skipped]
     try:
-        ratios = record_observed(done, workers)
+        ratios = record_observed(done, workers, reused={r.job.label for r in results if r.reused})
     except OSError:  # an unwritable cache costs the next estimate its calibration, never the results
         return
     if ratios:
@@ -217,8 +217,11 @@ def reproduce(
     with folder_lock(experiment, what=f"experiment {experiment}"):
         costs = cached_costs(selected, int(jobs))  # plan's estimate, from the cached speeds
         estimates = {label: float(c.seconds or 0.0) for label, c in costs.items()}
+        # the local workers run job after job: only the first job of each pays a fresh process's start
+        expected = (with_reused_workers(list(costs.values()), int(jobs))
+                    if executor == "local" and runner is None and reuses_workers() else estimates)
         overview = Overview(f"{plan.name} at scale {scale!r}", selected, int(jobs), stream, tty=tty,
-                            estimates=estimates,
+                            estimates=expected,
                             after_training={label: float(c.collect_seconds or 0.0) for label, c in costs.items()})
         if runner is None:
             if executor == "local":

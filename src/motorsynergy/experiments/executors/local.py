@@ -26,7 +26,7 @@ from motorsynergy.experiments.jobs import (
 from motorsynergy.experiments.overview import Overview
 from motorsynergy.experiments.plan import Job, Plan
 
-__all__ = ["ONE_PROCESS_PER_JOB_ENV", "run_local", "stop_workers"]
+__all__ = ["ONE_PROCESS_PER_JOB_ENV", "reuses_workers", "run_local", "stop_workers"]
 
 
 #: What a worker's trainer prints when a signal reached it (rl.common.loop).
@@ -64,6 +64,12 @@ def stop_workers(workers: Sequence[tuple[subprocess.Popen[bytes], Path]], *, gra
 ONE_PROCESS_PER_JOB_ENV = "MOTORSYNERGY_ONE_PROCESS_PER_JOB"
 
 
+def reuses_workers() -> bool:
+    """Whether the local executor's workers run job after job: unless ``$MOTORSYNERGY_ONE_PROCESS_PER_JOB``
+    is 1."""
+    return os.environ.get(ONE_PROCESS_PER_JOB_ENV, "0").strip() != "1"
+
+
 def _wait_for_an_exit(processes: Sequence[subprocess.Popen[bytes]], poll: float, *, step: float = 0.05) -> None:
     """Sleep ``poll`` seconds, or less as soon as one of ``processes`` has ended.
 
@@ -89,6 +95,7 @@ class _Worker:
     def __init__(self, argv: list[str], env: dict[str, str], log: Path, *, serve: bool) -> None:
         self.serve = serve
         self.job: Job | None = None
+        self.given = 0  # jobs given to this process so far
         self.started = 0.0
         self.log, self.status = log, log
         with open(log, "ab") as handle:  # what it prints before its first job is that job's
@@ -98,6 +105,7 @@ class _Worker:
 
     def give(self, plan: Plan, job: Job, results: str | Path, log: Path, status: Path) -> None:
         self.job, self.started, self.log, self.status = job, time.time(), log, status
+        self.given += 1
         if self.serve:
             assert self.process.stdin is not None
             request = {"args": worker_args(plan, job, results, status), "log": str(log)}
@@ -151,7 +159,7 @@ def run_local(plan: Plan, jobs: Sequence[Job], results: str | Path, experiment: 
     its worker, so that the next job starts in a fresh one.
     """
     if reuse is None:
-        reuse = os.environ.get(ONE_PROCESS_PER_JOB_ENV, "0").strip() != "1"
+        reuse = reuses_workers()
     queue = list(jobs)
     workers: list[_Worker] = []
     out: list[JobResult] = []
@@ -179,7 +187,7 @@ def run_local(plan: Plan, jobs: Sequence[Job], results: str | Path, experiment: 
                 job, code = worker.job, worker.ended_job()
                 assert job is not None and code is not None
                 result = JobResult(job, code, time.time() - worker.started, worker.log,
-                                   "" if code == 0 else last_error(worker.log))
+                                   "" if code == 0 else last_error(worker.log), reused=worker.given > 1)
                 worker.job = None
                 if not worker.serve or code != 0 or worker.process.poll() is not None:
                     worker.close()
