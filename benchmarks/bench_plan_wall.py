@@ -65,18 +65,22 @@ def main() -> None:
     parser.add_argument("--results", type=Path, required=True)
     parser.add_argument("--read", action="store_true", help="only read a finished run in --results")
     parser.add_argument("--vmap-seeds", action="store_true", help="run and cost it as reproduce --vmap-seeds")
+    parser.add_argument("--learner-state", choices=("leaves", "flat"), default=None,
+                        help="run and cost it as reproduce --learner-state")
     parser.add_argument("--out", type=Path)
     args = parser.parse_args()
     plan = load_plan(args.plan)
     # what `plan --jobs N` prints now: scaled by earlier runs' jobs where recorded, and the raw measurement
     costs = plan_costs(plan, args.scale, args.results, measure=False, workers=args.jobs,
-                       vmap_seeds=args.vmap_seeds)
-    raw = plan_costs(plan, args.scale, args.results, measure=False, vmap_seeds=args.vmap_seeds)
+                       vmap_seeds=args.vmap_seeds, learner_state=args.learner_state)
+    raw = plan_costs(plan, args.scale, args.results, measure=False, vmap_seeds=args.vmap_seeds,
+                     learner_state=args.learner_state)
     if any(c.seconds is None for c in costs):
         raise SystemExit("no cached speed for some jobs: run `motorsynergy plan` for this plan once first")
     # as `plan` sums them: the local workers run job after job, a fresh process's start once per worker
     estimate = plan_job_seconds(costs, args.jobs, reused=reuses_workers()) / args.jobs
     out: dict = {"plan": args.plan, "scale": args.scale, "jobs": args.jobs, "vmap_seeds": args.vmap_seeds,
+                 "learner_state": args.learner_state,
                  "date": time.strftime("%Y-%m-%d"),
                  "machine": cpu_model(), "cpus": os.cpu_count(),
                  "estimate_s": estimate, "reused_workers": reuses_workers(),
@@ -85,7 +89,8 @@ def main() -> None:
         wall, before = time.perf_counter(), os.times()
         subprocess.run([sys.executable, "-m", "motorsynergy", "reproduce", args.plan, "--scale", args.scale,
                         "--jobs", str(args.jobs), "--results", str(args.results),
-                        "--vmap-seeds" if args.vmap_seeds else "--no-vmap-seeds"], check=True)
+                        "--vmap-seeds" if args.vmap_seeds else "--no-vmap-seeds",
+                        *(["--learner-state", args.learner_state] if args.learner_state else [])], check=True)
         after = os.times()
         out["command_wall_s"] = time.perf_counter() - wall
         out["command_cpu_s"] = (after.children_user + after.children_system

@@ -14,9 +14,10 @@ from pathlib import Path
 
 import pytest
 
+from motorsynergy.errors import MotorsynergyError
 from motorsynergy.experiments import cost
 from motorsynergy.experiments.executors import local
-from motorsynergy.experiments.jobs import worker_command, worker_env
+from motorsynergy.experiments.jobs import retry_command, worker_args, worker_command, worker_env
 from motorsynergy.experiments.overview import Overview
 from motorsynergy.experiments.plan_file import load_plan
 from plan_helpers import VMAPPED_PLAN
@@ -145,3 +146,25 @@ def test_a_reused_jobs_time_is_compared_with_its_estimate_without_the_start(tmp_
             (jobs[2], 1.5 * estimate.reused_seconds)]
     ratios = cost.record_observed(took, workers=1, reused={jobs[1].label, jobs[2].label})
     assert list(ratios.values()) == [pytest.approx(1.5)]
+
+
+def test_reproduce_can_lay_out_every_jobs_learner_state_flat(tmp_path):
+    """``reproduce --learner-state flat``: every job's config, its worker's arguments, its retry command and its
+    cost's learner shape say so, and the run trains with it (run.json)."""
+    path = tmp_path / "plan.toml"
+    path.write_text(THREE_SEEDS)
+    plan = load_plan(path)
+    assert {j.config.train.learner_state for j in plan.jobs("tiny", tmp_path)} == {"leaves"}  # the plan's
+    flat = plan.jobs("tiny", tmp_path, learner_state="flat")
+    assert {j.config.train.learner_state for j in flat} == {"flat"} and len(flat) == 3
+    assert "--learner-state flat" in " ".join(worker_args(plan, flat[0], tmp_path, tmp_path / "s.json"))
+    assert retry_command(str(path), flat[0], tmp_path).endswith("--learner-state flat")
+    assert "--learner-state" not in retry_command(str(path), plan.jobs("tiny", tmp_path)[0], tmp_path)
+    assert cost.learner_shape(flat[0])[-1] == {"learner_state": "flat"}  # measured as a shape of its own
+    with pytest.raises(MotorsynergyError, match="unknown learner state layout 'packed'"):
+        plan.jobs("tiny", tmp_path, learner_state="packed")
+    results, experiment = _run(tmp_path, "flat", reuse=True,
+                               jobs=lambda plan, results: plan.jobs("tiny", results, learner_state="flat")[:1])
+    assert results[0].ok
+    record = json.loads((experiment / "VA-Energy0-v0" / "sac" / "seed-1" / "run.json").read_text())
+    assert record["config"]["learner_state"] == "flat"

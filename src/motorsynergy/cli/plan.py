@@ -73,7 +73,8 @@ def handle(args: argparse.Namespace) -> int:
             if entry is not None:  # N jobs are not always N times as fast: use the measured aggregate
                 speedup = float(entry["rates"][str(jobs)]) / float(entry["rates"]["1"])
         costs = plan_costs(plan, scale, args.results, measure=not args.no_measure, on_measure=measuring,
-                           workers=int(jobs), remeasure=args.remeasure, vmap_seeds=vmapped)
+                           workers=int(jobs), remeasure=args.remeasure, vmap_seeds=vmapped,
+                           learner_state=args.learner_state)
         by_run: dict[str, list] = {}
         for cost in costs:
             by_run.setdefault(cost.job.run, []).append(cost)
@@ -176,5 +177,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         help="cost the plan as reproduce --vmap-seeds runs it: one process per run, its seeds "
                         "stacked and vmapped (measured as such: at 64x64 faster per core than one seed a "
                         "process, docs/benchmarks.md section 15)")
+    parser.add_argument("--learner-state", choices=("leaves", "flat"), default=None,
+                        help="cost the plan as reproduce --learner-state runs it (a flat learner state is "
+                        "a learner shape of its own, measured as such); default: as the plan says")
     parser.add_argument("--gpu-speed", type=float, default=None, metavar="STEPS_PER_S",
                         help="env-steps/s of one vmapped process on your GPU, for the GPU estimate")

@@ -41,7 +41,7 @@ def handle(args: argparse.Namespace) -> int:
     try:
         result = reproduce(args.plan, args.scale, results=args.results, jobs=args.jobs, executor=args.executor,
                            address=args.address, only=args.only or (), stream=sys.stdout,
-                           vmap_seeds=args.vmap_seeds)
+                           vmap_seeds=args.vmap_seeds, learner_state=args.learner_state)
     except KeyboardInterrupt:
         print("interrupted: run the same command again to continue (finished work is kept)")
         return 130
@@ -75,3 +75,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         "too, unless the scale says seed_batching = \"loop\"; equal to one-seed runs up to "
                         "float rounding); default: as the scale says (vmap_seeds = true in the gpu scales), "
                         "when JAX finds a GPU")
+    parser.add_argument("--learner-state", choices=("leaves", "flat"), default=None,
+                        help="the learner state's layout in every job: flat (three buffers) trains 64x64 "
+                        "networks about 1.4x as fast on a CPU, but its numbers differ from leaves by float "
+                        "rounding, so a run is not the same run (docs/training.md, 'Speed notes'); default: "
+                        "as the plan says (leaves in the shipped plans)")

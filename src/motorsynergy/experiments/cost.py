@@ -404,16 +404,17 @@ def _mlp_params(widths: Sequence[int]) -> int:
 
 def plan_costs(plan: Plan, scale: str, results: str | Path = "results", *, measure: bool = True,
                on_measure: Any = None, workers: int | None = None, remeasure: bool = False,
-               vmap_seeds: bool = False) -> list[JobCost]:
+               vmap_seeds: bool = False, learner_state: str | None = None) -> list[JobCost]:
     """The cost of every job of ``plan`` at ``scale``; with ``workers``, scaled by what earlier jobs took that
     many at a time (:func:`observed_ratio`); with ``vmap_seeds``, of its jobs of one process per run
-    (``reproduce --vmap-seeds``).
+    (``reproduce --vmap-seeds``); with ``learner_state``, of its jobs with that layout (``reproduce
+    --learner-state``), a learner shape of its own.
 
     With ``measure``, each learner shape is measured if it has no cached speed, one of another
     :data:`SPEED_MODEL`, or one older than :data:`MAX_SPEED_AGE_S` (:func:`speed_age`), and every one with
     ``remeasure``; ``on_measure(job, why)`` is called first (``why``: "" for a new shape, else the reason).
     """
-    jobs = plan.jobs(scale, results, vmap_seeds=vmap_seeds)
+    jobs = plan.jobs(scale, results, vmap_seeds=vmap_seeds, learner_state=learner_state)
     cache = read_cache()
     changed = False
     speeds: dict[str, dict[str, float] | None] = {}

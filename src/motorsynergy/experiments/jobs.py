@@ -193,7 +193,8 @@ def worker_command() -> list[str]:
 def worker_args(plan: Plan, job: Job, results: str | Path, status: Path) -> list[str]:
     """The worker's arguments for ``job``: on its command line, or in a request to a serving worker."""
     return ["--plan", str(plan.path), "--scale", job.scale, "--run", job.run, "--seed", str(job.seed),
-            "--results", str(results), "--status", str(status), *(["--vmap-seeds"] if job.vmapped else [])]
+            "--results", str(results), "--status", str(status), *(["--vmap-seeds"] if job.vmapped else []),
+            "--learner-state", str(job.config.train.learner_state)]  # the plan's, or reproduce's override
 
 
 def worker_argv(plan: Plan, job: Job, results: str | Path, status: Path) -> list[str]:
@@ -208,6 +209,8 @@ def retry_command(source: str, job: Job, results: str | Path, executor: str = "l
             "--only", job.run if job.vmapped else f"{job.run}:{job.seed}"]
     if job.vmapped:
         argv.append("--vmap-seeds")
+    if job.config.train.learner_state != "leaves":
+        argv += ["--learner-state", str(job.config.train.learner_state)]
     if executor != "local":
         argv += ["--executor", executor] + (["--address", address] if address else [])
     return shlex.join(argv)

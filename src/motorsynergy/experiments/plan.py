@@ -236,8 +236,13 @@ class Plan:
     def seeds(self, run: PlanRun, scale: str) -> tuple[int, ...]:
         return tuple(int(s) for s in self.settings(run, scale).get("seeds", (1,)))
 
-    def jobs(self, scale: str, results: str | Path = "results", *, vmap_seeds: bool = False) -> list[Job]:
+    def jobs(self, scale: str, results: str | Path = "results", *, vmap_seeds: bool = False,
+             learner_state: str | None = None) -> list[Job]:
         """Every (run, seed) of ``scale``, in plan order; runs with the same folder must be the same run.
+
+        ``learner_state`` (``"leaves"`` or ``"flat"``, ``reproduce --learner-state``) replaces the scale's
+        layout of the learner state in every job (``TrainConfig.learner_state``; docs/training.md, "Speed
+        notes"): ``None`` keeps what the plan says.
 
         ``vmap_seeds``: one job per run instead, training all its seeds in one process (the run folders
         are the same, one per seed), their learner states stacked and ``jax.vmap``-ed on every backend
@@ -246,6 +251,9 @@ class Plan:
         (docs/benchmarks.md, section 15).
         Vmapped seeds equal their single-seed runs up to float rounding (docs/training.md, "Many seeds").
         """
+        if learner_state is not None:
+            return [_with_learner_state(job, learner_state)
+                    for job in self.jobs(scale, results, vmap_seeds=vmap_seeds)]
         if vmap_seeds:
             single = {(j.run, j.seed): j for j in self.jobs(scale, results)}  # the folder checks, once
             grouped: list[Job] = []
@@ -276,6 +284,15 @@ class Plan:
                 by_folder[job.run_dir] = job
                 jobs.append(job)
         return jobs
+
+
+def _with_learner_state(job: Job, learner_state: str) -> Job:
+    """``job`` with its learner state laid out as ``learner_state`` (``reproduce --learner-state``)."""
+    if learner_state not in ("leaves", "flat"):
+        raise MotorsynergyError(f"unknown learner state layout {learner_state!r}", where="--learner-state",
+                                fix="use leaves or flat (docs/training.md, 'Speed notes')")
+    train = dataclasses.replace(job.config.train, learner_state=learner_state)
+    return dataclasses.replace(job, config=dataclasses.replace(job.config, train=train))
 
 
 def _learning_key(config: PipelineConfig) -> str:

@@ -195,19 +195,22 @@ def reproduce(
     tty: bool | None = None,
     runner: Callable[..., list[JobResult]] | None = None,
     vmap_seeds: bool | None = None,
+    learner_state: str | None = None,
 ) -> ReproduceResult:
     """Run every job of ``source`` at ``scale`` (``jobs`` at a time), then finish the plan.
 
     Holds the experiment's lock for the whole call. Returns every job's result; the plan is
     finished (summary, report, figures, claims) only when every selected job succeeded.
     ``vmap_seeds``: train the seeds of each run in one process (``None``: as the scale says, on a GPU).
+    ``learner_state``: the learner state's layout for every job, ``"leaves"`` or ``"flat"`` (``None``: as the
+    plan says; docs/training.md, "Speed notes": flat is faster at small networks, and not the same bits).
     """
     from motorsynergy.fileio import folder_lock
 
     started = time.perf_counter()
     plan = load_plan(source)
     vmapped = _vmapped_seeds(plan, scale, vmap_seeds, Progress(stream))
-    all_jobs = plan.jobs(scale, results, vmap_seeds=vmapped)
+    all_jobs = plan.jobs(scale, results, vmap_seeds=vmapped, learner_state=learner_state)
     selected = select_jobs(all_jobs, only)
     check_plan_jobs(selected)  # every stage's settings, before the first job trains
     experiment = Path(results) / plan.experiment(scale)

@@ -65,6 +65,8 @@ def _parser() -> argparse.ArgumentParser:
     parser.add_argument("--vmap-seeds", action="store_true", help="the run's job that trains all its seeds")
     parser.add_argument("--results")
     parser.add_argument("--status", help="JSON status file to keep current")
+    parser.add_argument("--learner-state", choices=("leaves", "flat"), default=None,
+                        help="the learner state's layout, replacing the plan's (reproduce --learner-state)")
     return parser
 
 
@@ -107,7 +109,8 @@ def run_one(args: argparse.Namespace) -> int:
     status = StatusWriter(args.status, label) if args.status else None
     try:
         plan = load_plan(args.plan)
-        job = find_job(plan.jobs(args.scale, args.results, vmap_seeds=args.vmap_seeds), args.run, args.seed)
+        jobs = plan.jobs(args.scale, args.results, vmap_seeds=args.vmap_seeds, learner_state=args.learner_state)
+        job = find_job(jobs, args.run, args.seed)
         if status:
             status.write(state="running", stage="start", done=0, total=0, eta=None, values={}, detail="")
         run_job(job, progress=Progress(sys.stdout, on_event=status))
