@@ -97,7 +97,7 @@ class _Worker:
         self.job: Job | None = None
         self.given = 0  # jobs given to this process so far
         self.started = 0.0
-        self.log, self.status = log, log
+        self.log = self.status = log  # the current job's log and status file, from give() on
         with open(log, "ab") as handle:  # what it prints before its first job is that job's
             self.process = subprocess.Popen(argv, env=env, stderr=handle,
                                             stdin=subprocess.PIPE if serve else None,
