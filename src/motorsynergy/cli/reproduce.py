@@ -65,7 +65,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         "this machine (cached; one-job-per-core is not always fastest: docs/reproducing.md)")
     parser.add_argument("--results", default="results", help="results root (default results)")
     parser.add_argument("--executor", choices=("local", "ray"), default="local",
-                        help="local subprocesses (default) or tasks on a Ray cluster")
+                        help="local worker processes, each running job after job (default), or tasks on a Ray "
+                        "cluster")
     parser.add_argument("--address", default=None,
                         help="Ray cluster address (ray start --head prints it; default: a local Ray)")
     parser.add_argument("--only", nargs="+", metavar="RUN[:SEED]", default=None,
