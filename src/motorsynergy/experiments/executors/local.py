@@ -66,8 +66,8 @@ ONE_PROCESS_PER_JOB_ENV = "MOTORSYNERGY_ONE_PROCESS_PER_JOB"
 
 def reuses_workers() -> bool:
     """Whether the local executor's workers run job after job: unless ``$MOTORSYNERGY_ONE_PROCESS_PER_JOB``
-    is 1."""
-    return os.environ.get(ONE_PROCESS_PER_JOB_ENV, "0").strip() != "1"
+    is 1, or on Windows, whose ``select`` cannot wait on the workers' pipes."""
+    return os.name != "nt" and os.environ.get(ONE_PROCESS_PER_JOB_ENV, "0").strip() != "1"
 
 
 def _wait_for_an_exit(processes: Sequence[subprocess.Popen[bytes]], poll: float, *, step: float = 0.05) -> None:
