@@ -210,8 +210,12 @@ def test_run_command_finishes_the_pipeline(trained, tmp_path, capsys):
 def test_a_run_trained_differently_is_never_retrained_over(trained, tmp_path):
     config = _copy(trained, tmp_path)
     changed = _config(Path(config.results), hidden=(32, 32))
-    with pytest.raises(MotorsynergyError, match=r"trained with a different config: algo_config: .*16, 16.*32, 32"):
+    refused = r"trained with a different config: algo_config: .*16, 16.*32, 32"
+    with pytest.raises(MotorsynergyError, match=refused) as info:
         run_pipeline(changed, progress=Progress(None))
+    # the way out for each command that runs a pipeline: run's --experiment, reproduce's --results
+    fix = info.value.fix or ""
+    assert "--experiment name (motorsynergy run)" in fix and "--results folder (reproduce)" in fix
     # more epochs with the same config resume the runs instead (not run here: it would train)
 
 

@@ -167,7 +167,8 @@ def _train_stage(config: PipelineConfig, progress: Progress, report: PipelineRep
                 raise MotorsynergyError(
                     "this run was trained with a different config: " + "; ".join(differences),
                     where=str(run),
-                    fix="use another --experiment name, or delete the run folder to retrain it",
+                    fix="use another --experiment name (motorsynergy run) or --results folder (reproduce), "
+                        "or delete the run folder to retrain it",
                 )
         meta = read_run_json(run) if (run / "run.json").is_file() else {}
         epochs_done = max((e for e, _ in list_checkpoints(run)), default=0)
