@@ -35,6 +35,7 @@ from pathlib import Path
 from motorsynergy.experiments.cost import cpu_model, plan_costs, plan_job_seconds
 from motorsynergy.experiments.executors.local import reuses_workers
 from motorsynergy.experiments.plan_file import load_plan
+from motorsynergy.rl.common.config import LEARNER_STATES
 
 
 def job_phase(experiment: Path) -> tuple[float, int]:
@@ -65,7 +66,7 @@ def main() -> None:
     parser.add_argument("--results", type=Path, required=True)
     parser.add_argument("--read", action="store_true", help="only read a finished run in --results")
     parser.add_argument("--vmap-seeds", action="store_true", help="run and cost it as reproduce --vmap-seeds")
-    parser.add_argument("--learner-state", choices=("leaves", "flat"), default=None,
+    parser.add_argument("--learner-state", choices=LEARNER_STATES, default=None,
                         help="run and cost it as reproduce --learner-state")
     parser.add_argument("--out", type=Path)
     args = parser.parse_args()

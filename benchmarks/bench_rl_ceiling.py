@@ -36,6 +36,7 @@ import jax.numpy as jnp
 import numpy as np
 
 from motorsynergy.rl import SACConfig, TrainConfig, Trainer
+from motorsynergy.rl.common.config import LEARNER_STATES
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -116,7 +117,7 @@ def main() -> None:
                    help="seeds per process; each count is measured (steps/s and shares are totals over the seeds)")
     p.add_argument("--seed-batching", choices=("loop", "vmap"), default="loop",
                    help="how a count above 1 holds its seeds (1 seed is always the single-seed path)")
-    p.add_argument("--learner-state", nargs="+", choices=("leaves", "flat"), default=["leaves"],
+    p.add_argument("--learner-state", nargs="+", choices=LEARNER_STATES, default=["leaves"],
                    help="TrainConfig.learner_state; each is measured (against the same ceiling)")
     p.add_argument("--out", default=str(ROOT / "benchmarks" / "out" / "ceiling.json"))
     args = p.parse_args()

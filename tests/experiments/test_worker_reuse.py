@@ -161,7 +161,7 @@ def test_reproduce_can_lay_out_every_jobs_learner_state_flat(tmp_path):
     assert retry_command(str(path), flat[0], tmp_path).endswith("--learner-state flat")
     assert "--learner-state" not in retry_command(str(path), plan.jobs("tiny", tmp_path)[0], tmp_path)
     assert cost.learner_shape(flat[0])[-1] == {"learner_state": "flat"}  # measured as a shape of its own
-    with pytest.raises(MotorsynergyError, match="unknown learner state layout 'packed'"):
+    with pytest.raises(MotorsynergyError, match="learner_state must be one of 'leaves', 'flat', got 'packed'"):
         plan.jobs("tiny", tmp_path, learner_state="packed")
     results, experiment = _run(tmp_path, "flat", reuse=True,
                                jobs=lambda plan, results: plan.jobs("tiny", results, learner_state="flat")[:1])

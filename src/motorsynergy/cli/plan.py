@@ -177,7 +177,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         help="cost the plan as reproduce --vmap-seeds runs it: one process per run, its seeds "
                         "stacked and vmapped (measured as such: at 64x64 faster per core than one seed a "
                         "process, docs/benchmarks.md section 15)")
-    parser.add_argument("--learner-state", choices=("leaves", "flat"), default=None,
+    from motorsynergy.rl.common.config import LEARNER_STATES
+
+    parser.add_argument("--learner-state", choices=LEARNER_STATES, default=None,
                         help="cost the plan as reproduce --learner-state runs it (a flat learner state is "
                         "a learner shape of its own, measured as such); default: as the plan says")
     parser.add_argument("--gpu-speed", type=float, default=None, metavar="STEPS_PER_S",

@@ -76,7 +76,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         "too, unless the scale says seed_batching = \"loop\"; equal to one-seed runs up to "
                         "float rounding); default: as the scale says (vmap_seeds = true in the gpu scales), "
                         "when JAX finds a GPU")
-    parser.add_argument("--learner-state", choices=("leaves", "flat"), default=None,
+    from motorsynergy.rl.common.config import LEARNER_STATES
+
+    parser.add_argument("--learner-state", choices=LEARNER_STATES, default=None,
                         help="the learner state's layout in every job: flat (three buffers) trains 64x64 "
                         "networks about 1.4x as fast on a CPU, but its numbers differ from leaves by float "
                         "rounding, so a run is not the same run (docs/training.md, 'Speed notes'); default: "

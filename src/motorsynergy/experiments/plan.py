@@ -287,10 +287,8 @@ class Plan:
 
 
 def _with_learner_state(job: Job, learner_state: str) -> Job:
-    """``job`` with its learner state laid out as ``learner_state`` (``reproduce --learner-state``)."""
-    if learner_state not in ("leaves", "flat"):
-        raise MotorsynergyError(f"unknown learner state layout {learner_state!r}", where="--learner-state",
-                                fix="use leaves or flat (docs/training.md, 'Speed notes')")
+    """``job`` with its learner state laid out as ``learner_state`` (``reproduce --learner-state``); an
+    unknown layout is refused by ``TrainConfig``'s own check of its field."""
     train = dataclasses.replace(job.config.train, learner_state=learner_state)
     return dataclasses.replace(job, config=dataclasses.replace(job.config, train=train))
 

@@ -65,7 +65,9 @@ def _parser() -> argparse.ArgumentParser:
     parser.add_argument("--vmap-seeds", action="store_true", help="the run's job that trains all its seeds")
     parser.add_argument("--results")
     parser.add_argument("--status", help="JSON status file to keep current")
-    parser.add_argument("--learner-state", choices=("leaves", "flat"), default=None,
+    from motorsynergy.rl.common.config import LEARNER_STATES
+
+    parser.add_argument("--learner-state", choices=LEARNER_STATES, default=None,
                         help="the learner state's layout, replacing the plan's (reproduce --learner-state)")
     return parser
 

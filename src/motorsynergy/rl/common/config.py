@@ -9,16 +9,23 @@ and change it with :func:`dataclasses.replace`.
 from __future__ import annotations
 
 import dataclasses
+import typing
 from dataclasses import dataclass, field
 from typing import Any, Literal
 
 from motorsynergy.errors import MotorsynergyError
 
-__all__ = ["MATMUL_DTYPES", "TrainConfig", "check_field_types", "check_hidden", "check_matmul_dtype",
-           "check_positive", "config_to_dict", "default_config", "flag_of", "type_description", "value_has_type"]
+__all__ = ["LEARNER_STATES", "MATMUL_DTYPES", "LearnerState", "TrainConfig", "check_field_types", "check_hidden",
+           "check_matmul_dtype", "check_positive", "config_to_dict", "default_config", "flag_of",
+           "type_description", "value_has_type"]
 
 #: Allowed ``matmul_dtype`` values of the learners' configs (see ``rl/common/networks.py``).
 MATMUL_DTYPES = ("float32", "bfloat16")
+
+LearnerState = Literal["leaves", "flat"]
+"""The layouts of ``TrainConfig.learner_state``."""
+#: The same, for the command-line options that pass a layout on (``reproduce``, ``plan``, a plan's worker).
+LEARNER_STATES: tuple[str, ...] = typing.get_args(LearnerState)
 
 
 def flag_of(name: str, prefix: str = "--") -> str:
@@ -185,7 +192,7 @@ class TrainConfig:
     single-seed runs in the last float bits), ``"loop"`` (one compiled update called per seed; each
     seed bit-equal to its single-seed run; about as fast as vmap on a CPU, where the update is
     arithmetic-bound), or ``"auto"`` (``"loop"`` on CPU, ``"vmap"`` elsewhere)."""
-    learner_state: Literal["leaves", "flat"] = "leaves"
+    learner_state: LearnerState = "leaves"
     """How the learning call holds each seed's learner state: ``"leaves"`` (one device buffer per array, 74
     for SAC; the papers' numbers of every earlier version) or ``"flat"`` (one buffer per dtype, sliced inside
     the call: 1.3-1.6x the env steps/s of a 64x64 training loop on a CPU, nothing at 256x256, but XLA fuses
